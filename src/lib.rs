@@ -4,13 +4,37 @@
 //! tessellation of a Delaunay tetrahedralization of the particle centres (12 facets per tet). The
 //! facet laws, the kinematics and the residual are written once, generic over [`scalar::Scalar`], so
 //! `f64` evaluation, finite differences and forward-mode AD (num-dual) run the same code.
+//!
+//! Module map:
+//! - [`mesh`]: nodes and tetrahedra, CSV input/output;
+//! - [`tessellation`]: edge/face/tet points, 12 facets per tet, cells and masses (spec §1.6–1.9);
+//! - [`kinematics`]: rigid-body jump, facet strains, forces, B operator, facet stiffness (spec §2);
+//! - [`material`]: facet constitutive laws (spec §3–4);
+//! - [`model`]: the internal force vector assembled over tetrahedra;
+//! - [`lattice`]: small structured lattices for examples and tests.
+//!
+//! ```
+//! use ldpm::{lattice, material::Elastic, model::Model};
+//! let tess = lattice::block_lattice([2, 2, 2], [10.0, 10.0, 10.0], 0.0, 1).unwrap();
+//! let model = Model::new(tess, Elastic::new(40_000.0, 0.25).unwrap()).unwrap();
+//! let u = vec![0.0; model.n_dofs()];
+//! let mut f = vec![1.0; model.n_dofs()];
+//! model.internal_forces_into(&u, &model.initial_history(), &mut f);
+//! assert!(f.iter().all(|&x| x == 0.0));
+//! ```
 
 pub mod error;
+pub mod kinematics;
+pub mod lattice;
 pub mod material;
 pub mod mesh;
+pub mod model;
 pub mod scalar;
+pub mod tessellation;
 
 pub use error::{MaterialError, MeshError, ModelError};
 pub use material::{FacetLaw, FacetStrain};
 pub use mesh::{Node, TetMesh};
+pub use model::Model;
 pub use scalar::Scalar;
+pub use tessellation::{Facet, Tessellation, TessellationOptions};

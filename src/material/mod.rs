@@ -77,10 +77,20 @@ pub trait FacetLaw: Send + Sync + Debug {
 
     /// Traction for the given strain, at the committed history. Pure; generic over the scalar so
     /// that AD differentiates exactly this code.
-    fn stress<T: Scalar>(&self, c: &Self::Consts, e: &FacetStrain<T>, committed: &Self::History) -> [T; 3];
+    fn stress<T: Scalar>(
+        &self,
+        c: &Self::Consts,
+        e: &FacetStrain<T>,
+        committed: &Self::History,
+    ) -> [T; 3];
 
     /// Trial history at a converged strain, with the path switch applied.
-    fn update(&self, c: &Self::Consts, e: &FacetStrain<f64>, committed: &Self::History) -> Update<Self::History>;
+    fn update(
+        &self,
+        c: &Self::Consts,
+        e: &FacetStrain<f64>,
+        committed: &Self::History,
+    ) -> Update<Self::History>;
 
     /// Elastic moduli $(E_N, E_T, E_T)$ of the facet (used for stable time steps and scaling).
     fn elastic_moduli(&self, c: &Self::Consts) -> [f64; 3];
