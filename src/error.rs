@@ -54,4 +54,10 @@ pub enum ModelError {
     },
     #[error("non-finite value in {what} at index {index}")]
     NonFinite { what: &'static str, index: usize },
+    #[error("{what} did not converge in {iterations} iterations (relative residual {residual:e})")]
+    NotConverged {
+        what: &'static str,
+        iterations: usize,
+        residual: f64,
+    },
 }

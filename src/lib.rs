@@ -11,7 +11,8 @@
 //! - [`kinematics`]: rigid-body jump, facet strains, forces, B operator, facet stiffness (spec §2);
 //! - [`material`]: facet constitutive laws (spec §3–4);
 //! - [`model`]: the internal force vector assembled over tetrahedra;
-//! - [`lattice`]: small structured lattices for examples and tests.
+//! - [`lattice`]: small structured lattices for examples and tests;
+//! - [`uniaxial`]: uniaxial elastic compression of a box lattice (apparent E and ν).
 //!
 //! ```
 //! use ldpm::{lattice, material::Elastic, model::Model};
@@ -31,6 +32,7 @@ pub mod mesh;
 pub mod model;
 pub mod scalar;
 pub mod tessellation;
+pub mod uniaxial;
 
 pub use error::{MaterialError, MeshError, ModelError};
 pub use material::{FacetLaw, FacetStrain};

@@ -249,3 +249,22 @@ fn tet_tangent_ad_matches_assembled_facets() {
         }
     }
 }
+
+/// Uniaxial elastic compression: the conjugate gradients converge and the solved state is in global
+/// equilibrium — the top platen reaction balances the bottom one. Tolerance 1e-7 relative: the CG stops
+/// at a relative residual 1e-10 of the load vector, and the unbalanced free-DOF forces it leaves are
+/// bounded by that residual times √(DOFs) ≈ 30, far below 1e-7 of the platen force.
+#[test]
+fn uniaxial_compression_is_equilibrated() {
+    use ldpm::uniaxial::uniaxial_compression;
+    let m = model();
+    let r = uniaxial_compression(&m, 1e-4, 1e-10, 10_000).unwrap();
+    assert!(r.relative_residual <= 1e-10);
+    assert!(r.stress > 0.0 && r.poisson_ratio.is_finite());
+    assert!(
+        (r.stress - r.stress_bottom).abs() <= 1e-7 * r.stress,
+        "{} vs {}",
+        r.stress,
+        r.stress_bottom
+    );
+}

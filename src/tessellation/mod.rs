@@ -230,7 +230,7 @@ impl Tessellation {
                 let n = scale(&d, 1.0 / length);
                 let a0 = cross(&sub(&fp, &tp), &sub(&ep, &tp));
                 let area = 0.5 * dot(&a0, &n).abs();
-                if !(area > 0.0) {
+                if area.is_nan() || area <= 0.0 {
                     return Err(MeshError::BadTet {
                         tet: t,
                         reason: format!("facet {k} has zero projected area"),

@@ -3,6 +3,8 @@
 
 use clap::{Parser, Subcommand};
 
+mod elastic;
+
 #[derive(Parser)]
 #[command(
     name = "ldpm",
@@ -15,11 +17,16 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Uniaxial elastic compression of a built-in box lattice: apparent E and ν.
+    Elastic(elastic::Args),
+}
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    let result: anyhow::Result<()> = match cli.command {};
+    let result: anyhow::Result<()> = match cli.command {
+        Command::Elastic(a) => elastic::run(a),
+    };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
