@@ -12,6 +12,7 @@
 //! - [`material`]: facet constitutive laws (spec §3–4);
 //! - [`model`]: the internal force vector assembled over tetrahedra;
 //! - [`lattice`]: small structured lattices for examples and tests;
+//! - [`solve`]: static solvers — arc-length, displacement control, driver and observers (spec §5);
 //! - [`uniaxial`]: uniaxial elastic compression of a box lattice (apparent E and ν).
 //!
 //! ```
@@ -31,6 +32,7 @@ pub mod material;
 pub mod mesh;
 pub mod model;
 pub mod scalar;
+pub mod solve;
 pub mod tessellation;
 pub mod uniaxial;
 

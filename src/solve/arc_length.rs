@@ -1,0 +1,562 @@
+//! Arc-length stepper (spec §5.2–5.7, §4.3).
+//!
+//! **Bordered solve** (§5.2), one factorization of $K_T$ per iteration:
+//! $K_T\delta u_R=-R$, $K_T\delta\bar u=\hat q$, $\delta u=\delta u_R+\delta\lambda\,\delta\bar u$.
+//!
+//! **Constraint** (§5.3): $\Delta u^TW\Delta u+\psi^2\Delta\lambda^2\hat q^T\hat q=\Delta l^2$ on the increment from
+//! the last converged point; $\psi=0$ cylindrical (default), $\psi=1$ spherical. $W$ is the problem's
+//! diagonal (rotations scaled by $\bar l^2$ for the lattice).
+//!
+//! **Predictor** (§5.4): at the committed state, $\delta\lambda_1=s\,\Delta l/\sqrt{a_1}$,
+//! $a_1=\delta\bar u^TW\delta\bar u+\psi^2\hat q^T\hat q$, $\Delta u=\delta\lambda_1\delta\bar u$; the sign $s$ comes from
+//! the [`SignRule`] (collaborative by default). If the committed state carries an out-of-balance
+//! $R_0$ (path switch, option A), $\delta u_R=-K_T^{-1}R_0$ is included and $\delta\lambda_1$ is the root of sign
+//! $s$ of $a_1x^2+2\,\delta\bar u^TW\delta u_R\,x+\delta u_R^TW\delta u_R-\Delta l^2=0$ (the simple formula if that
+//! root does not exist).
+//!
+//! **Corrector** (§5.5): $a_1\delta\lambda^2+a_2\delta\lambda+a_3=0$ with $v=\Delta u+\delta u_R$,
+//! $a_2=2\delta\bar u^TWv+2\psi^2\Delta\lambda\hat q^T\hat q$, $a_3=v^TWv+\psi^2\Delta\lambda^2\hat q^T\hat q-\Delta l^2$. Of two real
+//! roots the one maximizing $(v+\delta\lambda\,\delta\bar u)^TW\Delta u+\psi^2\Delta\lambda(\Delta\lambda+\delta\lambda)\hat q^T\hat q$ is
+//! taken (minimum angle with the current increment). Without a real root the attempt fails and the
+//! driver cuts $\Delta l$ ([`ComplexRootPolicy::Cut`], default), or the linearized update
+//! $\delta\lambda=-\Delta u^TW\delta u_R/(\Delta u^TW\delta\bar u+\psi^2\Delta\lambda\hat q^T\hat q)$ is used
+//! ([`ComplexRootPolicy::Linearized`]).
+//!
+//! **Convergence** (§5.6): [`Convergence`]. **Step size** (§5.7):
+//! $\Delta l_{k+1}=\Delta l_k\min\big(g_{max},(N_d/N_k)^{1/2}\big)$ with $N_d=6$ desired iterations and the
+//! growth cap $g_{max}=2$, clamped to $[r_{min},r_{max}]\,\Delta l_0$; the first $\Delta l$ is given or comes
+//! from a load-factor step on the initial tangent ([`InitialStep`]).
+//!
+//! **Path switch** (§4.3): after convergence the problem commits (flags switch); with
+//! [`PathSwitch::A`] the out-of-balance is carried into the next increment, with
+//! [`PathSwitch::B`] the corrector of the same increment is re-run (same constraint, fresh tangent)
+//! and committed again until no flag changes, at most `max_passes` times.
+//!
+//! Nothing is allocated per iteration: all work vectors are sized in [`Stepper::prepare`].
+
+use super::convergence::{Convergence, DivergenceMonitor, IterationNorms};
+use super::driver::{StepReport, Stepper};
+use super::observe::{PhaseTimes, timed};
+use super::problem::StaticProblem;
+use super::sign::{self, SignInputs, SignRule};
+use super::state::SolverState;
+use super::tangent::{Tangent, TangentPolicy};
+use super::{Failure, SolveError, check_finite, norm2, wdot};
+
+/// How the first arc length is chosen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum InitialStep {
+    /// $\Delta l_0$ given directly.
+    Length(f64),
+    /// $\Delta l_0=|\Delta\lambda_0|\sqrt{a_1}$ on the initial tangent: the arc length of a load-factor
+    /// step $\Delta\lambda_0$ (e.g. 10–20 % of the expected peak, spec §5.7).
+    LoadFactor(f64),
+}
+
+/// What to do when the corrector's quadratic has no real root.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ComplexRootPolicy {
+    /// Fail the attempt (the driver cuts $\Delta l$).
+    #[default]
+    Cut,
+    /// Use the linearized (Riks) update for this iteration.
+    Linearized,
+}
+
+/// Bookkeeping of the adaptive path switch at converged increments (spec §4.3).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PathSwitch {
+    /// Carry the out-of-balance into the next increment.
+    #[default]
+    A,
+    /// Re-run the corrector of the same increment until no flag changes (at most `max_passes`).
+    B { max_passes: usize },
+}
+
+/// Arc-length options (defaults: spec PROPOSAL values).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArcLengthOptions {
+    /// $\psi$: 0 cylindrical, 1 spherical.
+    pub psi: f64,
+    pub initial: InitialStep,
+    /// $\Delta l_{min}/\Delta l_0$.
+    pub min_ratio: f64,
+    /// $\Delta l_{max}/\Delta l_0$.
+    pub max_ratio: f64,
+    /// $N_d$.
+    pub desired_iterations: usize,
+    /// Largest step growth per increment.
+    pub max_growth: f64,
+    pub sign_rule: SignRule,
+    /// Retry a failed increment once with the opposite predictor sign before cutting.
+    pub retry_opposite: bool,
+    pub tangent: TangentPolicy,
+    pub convergence: Convergence,
+    pub complex_roots: ComplexRootPolicy,
+    pub path_switch: PathSwitch,
+}
+
+impl Default for ArcLengthOptions {
+    fn default() -> Self {
+        Self {
+            psi: 0.0,
+            initial: InitialStep::LoadFactor(0.1),
+            min_ratio: 1.0 / 4096.0,
+            max_ratio: 4.0,
+            desired_iterations: 6,
+            max_growth: 2.0,
+            sign_rule: SignRule::default(),
+            retry_opposite: true,
+            tangent: TangentPolicy::Full,
+            convergence: Convergence::default(),
+            complex_roots: ComplexRootPolicy::Cut,
+            path_switch: PathSwitch::A,
+        }
+    }
+}
+
+/// The arc-length stepper. See the module documentation.
+#[derive(Clone, Debug, Default)]
+pub struct ArcLength {
+    pub options: ArcLengthOptions,
+    dl0: f64,
+    w: Vec<f64>,
+    q: Vec<f64>,
+    tan: Tangent,
+    du: Vec<f64>,
+    dlam: f64,
+    ut: Vec<f64>,
+    r: Vec<f64>,
+    du_r: Vec<f64>,
+    corr: Vec<f64>,
+    reactions: Vec<f64>,
+}
+
+/// Dot products of one corrector step, in one sweep.
+struct Dots {
+    bb: f64,
+    bd: f64,
+    bv: f64,
+    vv: f64,
+    vd: f64,
+    dd: f64,
+    rd: f64,
+}
+
+impl ArcLength {
+    pub fn new(options: ArcLengthOptions) -> Self {
+        Self {
+            options,
+            ..Self::default()
+        }
+    }
+
+    /// Reference arc length $\Delta l_0$ (0 before the first attempt).
+    pub fn initial_length(&self) -> f64 {
+        self.dl0
+    }
+
+    fn dots(&self) -> Dots {
+        let (b, d, dr, w) = (&self.tan.du_bar, &self.du, &self.du_r, &self.w);
+        let mut o = Dots {
+            bb: 0.0,
+            bd: 0.0,
+            bv: 0.0,
+            vv: 0.0,
+            vd: 0.0,
+            dd: 0.0,
+            rd: 0.0,
+        };
+        for i in 0..b.len() {
+            let wi = w[i];
+            let v = d[i] + dr[i];
+            o.bb += wi * b[i] * b[i];
+            o.bd += wi * b[i] * d[i];
+            o.bv += wi * b[i] * v;
+            o.vv += wi * v * v;
+            o.vd += wi * v * d[i];
+            o.dd += wi * d[i] * d[i];
+            o.rd += wi * dr[i] * d[i];
+        }
+        o
+    }
+
+    /// Computes the correction $\delta u$ (into `corr`) and $\delta\lambda$ for the residual in `r`.
+    fn correction<P: StaticProblem>(
+        &mut self,
+        p: &mut P,
+        dl: f64,
+        times: &mut PhaseTimes,
+        k: usize,
+        it: usize,
+    ) -> Result<f64, SolveError> {
+        for (d, r) in self.du_r.iter_mut().zip(&self.r) {
+            *d = -r;
+        }
+        self.tan.solve(p, Some(&mut self.du_r), times)?;
+        let psi2 = self.options.psi * self.options.psi;
+        let qq = if psi2 > 0.0 {
+            self.tan.qhat.iter().map(|x| x * x).sum::<f64>()
+        } else {
+            0.0
+        };
+        let o = self.dots();
+        let dlam = self.dlam;
+        let a1 = o.bb + psi2 * qq;
+        let a2 = 2.0 * o.bv + 2.0 * psi2 * dlam * qq;
+        let a3 = o.vv + psi2 * dlam * dlam * qq - dl * dl;
+        let disc = a2 * a2 - 4.0 * a1 * a3;
+        let linearized = || {
+            let den = o.bd + psi2 * dlam * qq;
+            if den != 0.0 && den.is_finite() {
+                Ok(-o.rd / den)
+            } else {
+                Err(SolveError::NotConverged {
+                    increment: k,
+                    iterations: it,
+                    residual: norm2(&self.r),
+                    reason: Failure::ComplexRoots,
+                })
+            }
+        };
+        let x = if !(a1 > 0.0 && a1.is_finite()) {
+            return Err(SolveError::singular(
+                "K_T^-1 q_hat vanishes in the arc-length norm",
+            ))
+            .map_err(|e| e.located(k, it));
+        } else if disc < 0.0 {
+            match self.options.complex_roots {
+                ComplexRootPolicy::Cut => {
+                    return Err(SolveError::NotConverged {
+                        increment: k,
+                        iterations: it,
+                        residual: norm2(&self.r),
+                        reason: Failure::ComplexRoots,
+                    });
+                }
+                ComplexRootPolicy::Linearized => linearized()?,
+            }
+        } else {
+            // Stable roots of a1 x² + a2 x + a3.
+            let sq = disc.sqrt();
+            let qr = -0.5 * (a2 + a2.signum() * sq);
+            let (x1, x2) = if qr != 0.0 {
+                (qr / a1, a3 / qr)
+            } else {
+                (0.0, 0.0)
+            };
+            // Minimum angle: maximize (v + x b)^T W Δu + ψ² Δλ (Δλ + x) q̂ᵀq̂.
+            let score = |x: f64| o.vd + x * o.bd + psi2 * dlam * (dlam + x) * qq;
+            if score(x1) >= score(x2) { x1 } else { x2 }
+        };
+        for i in 0..self.corr.len() {
+            self.corr[i] = self.du_r[i] + x * self.tan.du_bar[i];
+        }
+        Ok(x)
+    }
+
+    /// Corrector iterations from the current $(\Delta u,\Delta\lambda)$ until convergence.
+    fn iterate<P: StaticProblem>(
+        &mut self,
+        p: &mut P,
+        st: &SolverState,
+        dl: f64,
+        times: &mut PhaseTimes,
+        k: usize,
+        e0: f64,
+        mut refresh: bool,
+    ) -> Result<(usize, IterationNorms), SolveError> {
+        let conv = self.options.convergence;
+        let mut mon = DivergenceMonitor::default();
+        let mut r_prev = None;
+        let mut rn = 0.0;
+        for it in 1..=conv.max_iterations {
+            for i in 0..self.ut.len() {
+                self.ut[i] = st.u[i] + self.du[i];
+            }
+            let lt = st.lambda + self.dlam;
+            timed(&mut times.residual, &mut times.residuals, || {
+                p.residual_into(&self.ut, lt, &mut self.r)
+            })?;
+            check_finite("residual", &self.r)?;
+            rn = norm2(&self.r);
+            if mon.record(rn, conv.divergence_window) {
+                return Err(SolveError::NotConverged {
+                    increment: k,
+                    iterations: it,
+                    residual: rn,
+                    reason: Failure::Diverged,
+                });
+            }
+            let scale = conv.residual_scale(lt.abs() * norm2(&self.tan.qhat), p.reaction_norm());
+            let res_ok = conv.residual_ok(rn, scale);
+            if !res_ok && (refresh || self.options.tangent.refresh(self.tan.uses, rn, r_prev)) {
+                self.tan.refresh(p, &self.ut, lt, times, k, it)?;
+                refresh = false;
+            }
+            let x = self.correction(p, dl, times, k, it)?;
+            let norms = IterationNorms {
+                residual: rn,
+                residual_scale: scale,
+                correction: wdot(&self.w, &self.corr, &self.corr).sqrt(),
+                total: wdot(&self.w, &self.du, &self.du).sqrt(),
+                energy: self
+                    .corr
+                    .iter()
+                    .zip(&self.r)
+                    .map(|(a, b)| a * b)
+                    .sum::<f64>()
+                    .abs(),
+                energy_ref: e0,
+            };
+            if res_ok && conv.correction_ok(&norms) {
+                return Ok((it, norms));
+            }
+            for i in 0..self.du.len() {
+                self.du[i] += self.corr[i];
+            }
+            self.dlam += x;
+            self.tan.uses += 1;
+            r_prev = Some(rn);
+        }
+        Err(SolveError::NotConverged {
+            increment: k,
+            iterations: conv.max_iterations,
+            residual: rn,
+            reason: Failure::MaxIterations,
+        })
+    }
+}
+
+impl<P: StaticProblem> Stepper<P> for ArcLength {
+    fn name(&self) -> &'static str {
+        "arc-length"
+    }
+
+    fn validate(&self) -> Result<(), SolveError> {
+        let o = &self.options;
+        let bad = |name, value: f64, reason| {
+            Err(SolveError::BadOption {
+                name,
+                value,
+                reason,
+            })
+        };
+        if !(o.psi >= 0.0 && o.psi.is_finite()) {
+            return bad("psi", o.psi, "must be finite and >= 0");
+        }
+        match o.initial {
+            InitialStep::Length(l) if !(l > 0.0 && l.is_finite()) => {
+                return bad("initial length", l, "must be finite and > 0");
+            }
+            InitialStep::LoadFactor(d) if !(d != 0.0 && d.is_finite()) => {
+                return bad("initial load factor", d, "must be finite and nonzero");
+            }
+            _ => {}
+        }
+        if !(o.min_ratio > 0.0 && o.min_ratio <= 1.0) {
+            return bad("min_ratio", o.min_ratio, "must be in (0, 1]");
+        }
+        if !(o.max_ratio >= 1.0 && o.max_ratio.is_finite()) {
+            return bad("max_ratio", o.max_ratio, "must be finite and >= 1");
+        }
+        if o.desired_iterations == 0 {
+            return bad("desired_iterations", 0.0, "must be >= 1");
+        }
+        if !(o.max_growth >= 1.0 && o.max_growth.is_finite()) {
+            return bad("max_growth", o.max_growth, "must be finite and >= 1");
+        }
+        if let PathSwitch::B { max_passes: 0 } = o.path_switch {
+            return bad("path_switch.max_passes", 0.0, "must be >= 1");
+        }
+        o.sign_rule.validate()?;
+        o.tangent.validate()?;
+        o.convergence.validate()
+    }
+
+    fn prepare(&mut self, p: &P) {
+        let n = p.n_unknowns();
+        self.w.clear();
+        self.w.extend_from_slice(p.weights());
+        self.q.clear();
+        self.q.extend_from_slice(p.load_pattern());
+        self.tan.resize(n);
+        for v in [
+            &mut self.du,
+            &mut self.ut,
+            &mut self.r,
+            &mut self.du_r,
+            &mut self.corr,
+        ] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+    }
+
+    fn initial_size(
+        &mut self,
+        p: &mut P,
+        st: &SolverState,
+        times: &mut PhaseTimes,
+    ) -> Result<f64, SolveError> {
+        let dl = match self.options.initial {
+            InitialStep::Length(l) => l,
+            InitialStep::LoadFactor(d) => {
+                self.tan
+                    .refresh(p, &st.u, st.lambda, times, st.increment + 1, 0)?;
+                let psi2 = self.options.psi * self.options.psi;
+                let qq: f64 = self.tan.qhat.iter().map(|x| x * x).sum();
+                let a1 = wdot(&self.w, &self.tan.du_bar, &self.tan.du_bar) + psi2 * qq;
+                d.abs() * a1.sqrt()
+            }
+        };
+        if !(dl > 0.0 && dl.is_finite()) {
+            return Err(SolveError::BadOption {
+                name: "initial arc length",
+                value: dl,
+                reason: "came out non-positive or non-finite (zero reference load?)",
+            });
+        }
+        self.dl0 = dl;
+        Ok(dl)
+    }
+
+    fn variants(&self) -> usize {
+        if self.options.retry_opposite { 2 } else { 1 }
+    }
+
+    fn attempt(
+        &mut self,
+        p: &mut P,
+        st: &mut SolverState,
+        dl: f64,
+        variant: usize,
+        times: &mut PhaseTimes,
+    ) -> Result<StepReport, SolveError> {
+        if self.dl0 == 0.0 {
+            self.dl0 = dl;
+        }
+        let k = st.increment + 1;
+        self.tan.refresh(p, &st.u, st.lambda, times, k, 0)?;
+        let choice = sign::choose(
+            self.options.sign_rule,
+            &SignInputs {
+                first: st.increment == 0,
+                du_bar: &self.tan.du_bar,
+                load: &self.q,
+                w: &self.w,
+                last_du: &st.last_du,
+                last_dlambda: st.last_dlambda,
+                det: self.tan.det,
+            },
+        )?;
+        let s = if variant == 1 {
+            -choice.sign
+        } else {
+            choice.sign
+        };
+        // Predictor, with the carried out-of-balance if any.
+        let has_r0 = st.residual.iter().any(|&x| x != 0.0);
+        for (d, r) in self.du_r.iter_mut().zip(&st.residual) {
+            *d = -r;
+        }
+        if has_r0 {
+            self.tan.solve(p, Some(&mut self.du_r), times)?;
+        }
+        let psi2 = self.options.psi * self.options.psi;
+        let qq: f64 = self.tan.qhat.iter().map(|x| x * x).sum();
+        let a1 = wdot(&self.w, &self.tan.du_bar, &self.tan.du_bar) + psi2 * qq;
+        if !(a1 > 0.0 && a1.is_finite()) {
+            return Err(
+                SolveError::singular("K_T^-1 q_hat vanishes in the arc-length norm").located(k, 0),
+            );
+        }
+        let simple = s * dl / a1.sqrt();
+        let x = if has_r0 {
+            let bd = wdot(&self.w, &self.tan.du_bar, &self.du_r);
+            let dd = wdot(&self.w, &self.du_r, &self.du_r);
+            let disc = bd * bd - a1 * (dd - dl * dl);
+            if disc >= 0.0 {
+                let (hi, lo) = ((-bd + disc.sqrt()) / a1, (-bd - disc.sqrt()) / a1);
+                match (s > 0.0, hi > 0.0, lo < 0.0) {
+                    (true, true, _) => hi,
+                    (false, _, true) => lo,
+                    _ => simple,
+                }
+            } else {
+                simple
+            }
+        } else {
+            simple
+        };
+        for i in 0..self.du.len() {
+            self.du[i] = self.du_r[i] + x * self.tan.du_bar[i];
+        }
+        self.dlam = x;
+        let rhs_norm = self
+            .tan
+            .qhat
+            .iter()
+            .zip(&st.residual)
+            .map(|(q, r)| (x * q - r) * (x * q - r))
+            .sum::<f64>()
+            .sqrt();
+        let e0 = norm2(&self.du) * rhs_norm;
+        self.tan.uses = 1;
+        let (mut iterations, mut norms) = self.iterate(p, st, dl, times, k, e0, false)?;
+        let mut measures = p.measures();
+        p.reactions_into(&mut self.reactions);
+        let lt = st.lambda + self.dlam;
+        let mut last = timed(&mut times.commit, &mut times.commits, || {
+            p.commit(&self.ut, lt)
+        })?;
+        let mut switched = last;
+        let mut passes = 1;
+        if let PathSwitch::B { max_passes } = self.options.path_switch {
+            while last > 0 && passes <= max_passes {
+                let (it, n) = self.iterate(p, st, dl, times, k, e0, true)?;
+                iterations += it;
+                norms = n;
+                measures = p.measures();
+                p.reactions_into(&mut self.reactions);
+                let lt = st.lambda + self.dlam;
+                last = timed(&mut times.commit, &mut times.commits, || {
+                    p.commit(&self.ut, lt)
+                })?;
+                switched += last;
+                passes += 1;
+            }
+        }
+        // The new committed state and its out-of-balance (nonzero after a switch: option A).
+        st.u.copy_from_slice(&self.ut);
+        st.lambda += self.dlam;
+        st.last_du.copy_from_slice(&self.du);
+        st.last_dlambda = self.dlam;
+        st.increment = k;
+        st.measures = measures;
+        timed(&mut times.residual, &mut times.residuals, || {
+            st.evaluate_residual(p)
+        })?;
+        Ok(StepReport {
+            iterations,
+            dlambda: self.dlam,
+            norms,
+            switched,
+            switch_passes: passes,
+            sign: Some(choice),
+            measures,
+            reactions: self.reactions.clone(),
+        })
+    }
+
+    fn next_size(&self, dl: f64, iterations: usize) -> f64 {
+        let o = &self.options;
+        let g = (o.desired_iterations as f64 / iterations.max(1) as f64).sqrt();
+        let next = dl * g.min(o.max_growth);
+        next.clamp(self.dl0 * o.min_ratio, self.dl0 * o.max_ratio)
+    }
+
+    fn min_size(&self) -> f64 {
+        self.dl0 * self.options.min_ratio
+    }
+}

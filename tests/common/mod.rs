@@ -1,0 +1,5 @@
+//! Shared test problems of the static-solver tests.
+#![allow(dead_code)]
+
+pub mod chain;
+pub mod laws;
