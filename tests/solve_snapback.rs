@@ -59,6 +59,8 @@ fn turning(mut a: f64, mut b: f64) -> f64 {
 
 struct Path {
     report: RunReport,
+    /// Largest arc length used (the runs cap Δl at Δl_0).
+    dl: f64,
     /// (spring opening x1, end displacement x2, load factor λ, load) per converged increment.
     points: Vec<(f64, f64, f64, f64)>,
 }
@@ -98,6 +100,7 @@ fn trace(force: bool, rule: SignRule) -> Path {
     let report = d.run(&mut p, &mut al, &mut st, &mut [&mut nodes]);
     Path {
         report,
+        dl: al.initial_length(),
         points: nodes.0,
     }
 }
@@ -144,18 +147,20 @@ fn check_analytic(path: &Path) {
         }
     }
     // The snap-back is traced, not jumped: several increments with load and displacement both
-    // decreasing, the largest end displacement within 1 % of u* (points are discrete, the path is
-    // flat in u at the turning point), the smallest one after it within 1 % of u_min.
+    // decreasing; the largest end displacement is within one arc length of u* and the smallest one
+    // after it within one arc length of u_min (consecutive points are at most Δl apart in the
+    // W-norm, which bounds |Δx2|), and neither lies beyond the analytic extremum by more than the
+    // equilibrium tolerance `tol_u`.
     assert!(snapback >= 4, "only {snapback} snap-back increments");
-    // (Points may sit beyond the analytic extremum by the equilibrium tolerance `tol_u`.)
     let tol_u = 1e-3 * peak / KB;
+    let dl = path.dl;
     assert!(
-        max_u <= u_star + tol_u && max_u > 0.99 * u_star,
-        "max u {max_u} vs u* {u_star}"
+        max_u <= u_star + tol_u && max_u > u_star - dl,
+        "max u {max_u} vs u* {u_star}, Δl {dl}"
     );
     assert!(
-        min_u_after >= u_min - tol_u && min_u_after < 1.01 * u_min,
-        "min u {min_u_after} vs u_min {u_min}"
+        min_u_after >= u_min - tol_u && min_u_after < u_min + dl,
+        "min u {min_u_after} vs u_min {u_min}, Δl {dl}"
     );
     // The run ends on the softening tail below 5 % of the peak.
     let last = path.points.last().unwrap();
@@ -245,4 +250,49 @@ fn displacement_control_stops_with_no_equilibrium_at_snap_back() {
         assert!(r.control - r.load / KB < d1);
     }
     assert_eq!(st.lambda, rec.records.last().unwrap().lambda);
+}
+
+#[test]
+fn modified_newton_and_spherical_constraint_trace_the_analytic_path() {
+    // Spherical constraint under force loading with ψ = 0.02 mm/N, so that ψ²Δλ²q̂ᵀq̂ is of the
+    // order of Δuᵀ W Δu (initial flexibility |K⁻¹q| ≈ 1/k + 1/k_b = 0.021 mm/N); ψ = 1 would mix N² and
+    // mm² and make the load term dominate.
+    for (tangent, psi, force) in [
+        (TangentPolicy::modified(), 0.0, false),
+        (TangentPolicy::Full, 0.02, true),
+    ] {
+        let mut p = series(force);
+        let mut st = SolverState::initial(&mut p).unwrap();
+        let first = if force { 0.1 * LAW.peak() } else { 0.1 * 0.08 };
+        let mut al = ArcLength::new(ArcLengthOptions {
+            initial: InitialStep::LoadFactor(first),
+            max_ratio: 1.0,
+            tangent,
+            psi,
+            ..Default::default()
+        });
+        let d = Driver::new(DriverOptions {
+            termination: Termination {
+                load_drop: Some(0.05),
+                max_increments: 300,
+                ..Default::default()
+            },
+            ..Default::default()
+        });
+        let mut nodes = Nodes(Vec::new());
+        let report = d.run(&mut p, &mut al, &mut st, &mut [&mut nodes]);
+        let t = report.times;
+        if let TangentPolicy::Modified { .. } = tangent {
+            // Modified Newton reuses factorizations: fewer than one per iteration.
+            assert!(
+                t.factorizations < report.increments + report.total_iterations,
+                "{t:?}"
+            );
+        }
+        check_analytic(&Path {
+            report,
+            dl: al.initial_length(),
+            points: nodes.0,
+        });
+    }
 }
