@@ -44,7 +44,7 @@ pub use arc_length::{ArcLength, ArcLengthOptions, ComplexRootPolicy, InitialStep
 pub use convergence::{Convergence, IterationNorms};
 pub use driver::{CutBack, Driver, DriverOptions, RunReport, StopReason, Termination};
 pub use newton::{DisplacementControl, DisplacementControlOptions};
-pub use observe::{AttemptFailure, IncrementRecord, Observer, PhaseTimes, Recorder};
+pub use observe::{AttemptFailure, CsvObserver, IncrementRecord, Observer, PhaseTimes, Recorder};
 pub use problem::{DeterminantSign, Measures, StaticProblem};
 pub use sign::{SignChoice, SignRule};
 pub use state::SolverState;
