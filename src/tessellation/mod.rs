@@ -21,6 +21,7 @@
 //! **Cells** (spec §1.8): see [`cells`].
 
 pub mod cells;
+pub mod delaunay;
 
 pub use cells::Cell;
 
