@@ -61,3 +61,44 @@ pub enum ModelError {
         residual: f64,
     },
 }
+
+/// Errors of the specimen geometry generator (spec §1.1–1.5).
+#[derive(Debug, Error)]
+pub enum GeometryError {
+    /// A geometry parameter is out of range; `name` is the parameter (scene key) at fault.
+    #[error("geometry parameter `{name}` = {value}: {reason}")]
+    BadParameter {
+        name: &'static str,
+        value: f64,
+        reason: String,
+    },
+    #[error("geometry: {0}")]
+    Invalid(String),
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+}
+
+/// Errors of scene files: every variant names the file; parse and validation errors also name the
+/// line and the key where known.
+#[derive(Debug, Error)]
+pub enum SceneError {
+    #[error("{file}: {source}")]
+    Io {
+        file: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{file}:{line}: {message}")]
+    Parse {
+        file: String,
+        line: usize,
+        message: String,
+    },
+    #[error("{file}:{}: key `{key}`: {reason}", line.map_or("?".to_string(), |l| l.to_string()))]
+    Invalid {
+        file: String,
+        line: Option<usize>,
+        key: String,
+        reason: String,
+    },
+}

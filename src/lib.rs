@@ -25,6 +25,7 @@
 //! ```
 
 pub mod error;
+pub mod geometry;
 pub mod kinematics;
 pub mod lattice;
 pub mod material;
