@@ -26,12 +26,14 @@
 
 pub mod error;
 pub mod geometry;
+pub mod io;
 pub mod kinematics;
 pub mod lattice;
 pub mod material;
 pub mod mesh;
 pub mod model;
 pub mod scalar;
+pub mod scene;
 pub mod tessellation;
 pub mod uniaxial;
 

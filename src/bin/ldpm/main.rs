@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod elastic;
+mod mesh;
 
 #[derive(Parser)]
 #[command(
@@ -20,18 +21,23 @@ struct Cli {
 enum Command {
     /// Uniaxial elastic compression of a built-in box lattice: apparent E and ν.
     Elastic(elastic::Args),
+    /// Generate the particle mesh of a scene's specimen (nodes, tets, facets).
+    Mesh(mesh::Args),
 }
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result: anyhow::Result<()> = match cli.command {
         Command::Elastic(a) => elastic::run(a),
+        Command::Mesh(a) => mesh::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            std::process::ExitCode::from(1)
+            // Bad input files (scenes) exit with 2, failures of a run with 1.
+            let bad_input = e.downcast_ref::<ldpm::error::SceneError>().is_some();
+            std::process::ExitCode::from(if bad_input { 2 } else { 1 })
         }
     }
 }

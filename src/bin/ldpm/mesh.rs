@@ -1,0 +1,93 @@
+//! `ldpm mesh SCENE --out DIR`: generates the particle mesh of a scene's specimen and writes
+//! `mesh.json`, `nodes.csv`, `tets.csv`, `facets.vtu` and `nodes.vtu`.
+
+use anyhow::Context;
+use ldpm::io::vtu::{self, Encoding};
+use ldpm::scene::Scene;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scene file (TOML) with [specimen] and [particles].
+    pub scene: PathBuf,
+    /// Output directory (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Override the scene's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Write the VTU arrays as ASCII instead of base64 binary.
+    #[arg(long)]
+    pub ascii: bool,
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let t0 = Instant::now();
+    let scene = Scene::load(&a.scene)?;
+    let seed = a.seed.unwrap_or(scene.seed);
+    let spec = scene.geometry_spec()?;
+    let g = ldpm::geometry::generate(&spec, seed)?;
+    let t_tess = Instant::now();
+    let (tess, notch_removed) = g.tessellate()?;
+    let seconds_tessellation = t_tess.elapsed().as_secs_f64();
+    for w in &g.stats.warnings {
+        eprintln!("warning: {w}");
+    }
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let t_write = Instant::now();
+    g.mesh.write_csv(&a.out)?;
+    let enc = if a.ascii {
+        Encoding::Ascii
+    } else {
+        Encoding::Base64
+    };
+    let fv = a.out.join("facets.vtu");
+    vtu::write_facets(&fv, &tess, enc).with_context(|| format!("writing {}", fv.display()))?;
+    let nv = a.out.join("nodes.vtu");
+    vtu::write_nodes(&nv, &g.mesh, enc).with_context(|| format!("writing {}", nv.display()))?;
+    let seconds_write = t_write.elapsed().as_secs_f64();
+    let s = &g.stats;
+    let report = serde_json::json!({
+        "shape": s.shape,
+        "seed": seed,
+        "particles": s.particles,
+        "boundary_nodes": s.boundary_nodes,
+        "nodes": s.nodes,
+        "tets": s.tets,
+        "facets": tess.n_facets(),
+        "notch_facets_removed": notch_removed,
+        "specimen_volume": s.specimen_volume,
+        "specimen_volume_analytic": s.specimen_volume_analytic,
+        "cell_volume_sum": tess.cell_volume_sum(),
+        "facet_pyramid_volume": tess.facet_pyramid_volume(),
+        "aggregate_fraction_target": s.aggregate_fraction_target,
+        "aggregate_fraction_achieved": s.aggregate_fraction_achieved,
+        "min_facet_area": tess.min_facet_area(),
+        "seconds": t0.elapsed().as_secs_f64(),
+        "seconds_tessellation": seconds_tessellation,
+        "seconds_write": seconds_write,
+        "generation": s,
+    });
+    let mj = a.out.join("mesh.json");
+    std::fs::write(&mj, serde_json::to_string_pretty(&report)? + "\n")
+        .with_context(|| format!("writing {}", mj.display()))?;
+    println!(
+        "{}: {} particles + {} boundary nodes, {} tets, {} facets{}; aggregate fraction {:.4} (target {:.4}); {:.2} s → {}",
+        s.shape,
+        s.particles,
+        s.boundary_nodes,
+        s.tets,
+        tess.n_facets(),
+        if notch_removed > 0 {
+            format!(" ({notch_removed} cut by the notch)")
+        } else {
+            String::new()
+        },
+        s.aggregate_fraction_achieved,
+        s.aggregate_fraction_target,
+        t0.elapsed().as_secs_f64(),
+        a.out.display()
+    );
+    Ok(())
+}
