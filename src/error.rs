@@ -82,7 +82,7 @@ pub enum GeometryError {
 /// line and the key where known.
 #[derive(Debug, Error)]
 pub enum SceneError {
-    #[error("{file}: {source}")]
+    #[error("{file}: cannot read the scene")]
     Io {
         file: String,
         #[source]
