@@ -135,7 +135,26 @@ pub fn canonicalize(tets: &mut [[u32; 4]]) {
         t[2] = r[(m + 1) % 3];
         t[3] = r[(m + 2) % 3];
     }
-    tets.sort_unstable();
+    // Counting sort by the first vertex (linear), then the short buckets by the rest.
+    let nv = tets.iter().map(|t| t[0] as usize + 1).max().unwrap_or(0);
+    let mut start = vec![0usize; nv + 1];
+    for t in tets.iter() {
+        start[t[0] as usize + 1] += 1;
+    }
+    for v in 0..nv {
+        start[v + 1] += start[v];
+    }
+    let mut sorted = vec![[0u32; 4]; tets.len()];
+    let mut fill = start.clone();
+    for t in tets.iter() {
+        let s = &mut fill[t[0] as usize];
+        sorted[*s] = *t;
+        *s += 1;
+    }
+    for v in 0..nv {
+        sorted[start[v]..start[v + 1]].sort_unstable();
+    }
+    tets.copy_from_slice(&sorted);
 }
 
 #[derive(Clone, Copy)]
