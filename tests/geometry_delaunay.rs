@@ -293,3 +293,34 @@ fn degenerate_and_bad_input_is_an_error_not_a_panic() {
     assert!(tetrahedralize(&nan, &DelaunayOptions::default()).is_err());
     assert!(tetrahedralize(&random_points(3, 8), &DelaunayOptions::default()).is_err());
 }
+
+mod degenerate {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+
+        /// Random subsets of a 4×4×4 integer lattice: massively coplanar and cospherical input.
+        /// The result must be exactly Delaunay, a triangulated ball (Euler characteristic 1), free
+        /// of flat tets, and independent of the insertion order.
+        #[test]
+        fn lattice_subsets(cells in proptest::collection::vec(0u32..64, 8..48), seed in 0u64..1000) {
+            let mut pts: Vec<[f64; 3]> = cells.iter().map(|&c| [(c % 4) as f64, ((c / 4) % 4) as f64, (c / 16) as f64]).collect();
+            pts.sort_by(|a, b| a.partial_cmp(b).unwrap());
+            pts.dedup();
+            let r = tetrahedralize(&pts, &DelaunayOptions { seed, ..Default::default() });
+            let Ok(d) = r else {
+                let msg = r.unwrap_err().to_string();
+                prop_assert!(msg.contains("coplanar") || msg.contains("collinear") || msg.contains("at least 4"), "{}", msg);
+                return Ok(());
+            };
+            assert_delaunay_exact(&pts, &d.tets);
+            prop_assert_eq!(euler_characteristic(pts.len(), &d.tets), 1);
+            // Integer coordinates: every tet volume is a positive multiple of 1/6.
+            prop_assert!(d.min_volume >= 1.0 / 6.0 - 1e-15);
+            let e = tetrahedralize(&pts, &DelaunayOptions { seed: seed + 1, ..Default::default() }).unwrap();
+            prop_assert_eq!(d.tets, e.tets);
+        }
+    }
+}

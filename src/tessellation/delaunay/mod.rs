@@ -91,21 +91,22 @@ pub fn tetrahedralize(points: &[[f64; 3]], opts: &DelaunayOptions) -> Result<Del
     let seq: Vec<u32> = (0..local.len() as u32).collect();
     let mut b = Builder::new(&local, &order);
     b.insert_all(&seq)?;
-    let (mut tets, hull_faces) = b.finish();
+    let (mut tets, hull_faces, sum, min_volume) = b.finish();
     canonicalize(&mut tets);
-    let mut vols: Vec<f64> = Vec::with_capacity(tets.len());
-    for t in &tets {
-        let p = t.map(|v| &points[v as usize]);
-        vols.push(crate::mesh::signed_volume(p[0], p[1], p[2], p[3]));
-    }
-    let mean_volume = vols.iter().sum::<f64>() / vols.len().max(1) as f64;
-    let min_volume = vols.iter().copied().fold(f64::INFINITY, f64::min);
-    let slivers = vols
-        .iter()
-        .enumerate()
-        .filter(|&(_, &v)| v < opts.sliver_ratio * mean_volume)
-        .map(|(i, _)| i as u32)
-        .collect();
+    let mean_volume = sum / tets.len().max(1) as f64;
+    let limit = opts.sliver_ratio * mean_volume;
+    // Slivers are rare: list them (second pass, in the final order) only if the smallest is one.
+    let slivers = if min_volume < limit {
+        let vol = |t: &[u32; 4]| {
+            let p = t.map(|v| &points[v as usize]);
+            crate::mesh::signed_volume(p[0], p[1], p[2], p[3])
+        };
+        (0..tets.len() as u32)
+            .filter(|&i| vol(&tets[i as usize]) < limit)
+            .collect()
+    } else {
+        Vec::new()
+    };
     Ok(Delaunay {
         tets,
         hull_faces,
@@ -515,9 +516,12 @@ impl<'a> Builder<'a> {
     }
 
     /// Finite tets (compact) and the number of hull faces.
-    fn finish(self) -> (Vec<[u32; 4]>, usize) {
+    /// Finite tets (compact, input indices), the number of hull faces, and the sum and minimum of
+    /// the tet volumes (computed here, where the points are in memory order of insertion).
+    fn finish(self) -> (Vec<[u32; 4]>, usize, f64, f64) {
         let mut tets = Vec::with_capacity(self.tets.len());
         let mut hull = 0;
+        let (mut sum, mut min) = (0.0, f64::INFINITY);
         for t in self.tets.iter().map(|t| &t.v) {
             if t[0] == DEAD {
                 continue;
@@ -525,10 +529,14 @@ impl<'a> Builder<'a> {
             if t[3] == GHOST {
                 hull += 1;
             } else {
+                let p = t.map(|v| &self.pts[v as usize]);
+                let v = crate::mesh::signed_volume(p[0], p[1], p[2], p[3]);
+                sum += v;
+                min = f64::min(min, v);
                 tets.push(t.map(|v| self.orig[v as usize]));
             }
         }
-        (tets, hull)
+        (tets, hull, sum, min)
     }
 }
 
