@@ -150,7 +150,9 @@ fn an_infeasible_fraction_stops_with_a_warning_instead_of_hanging() {
     assert!(s.particles < s.particles_requested);
     assert!(s.aggregate_fraction_achieved < 0.99);
     assert!(
-        s.warnings.iter().any(|w| w.contains("placement stopped")),
+        s.warnings
+            .iter()
+            .any(|w| w.contains("could not be placed") && w.contains("placement stopped")),
         "{:?}",
         s.warnings
     );

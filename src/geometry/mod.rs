@@ -193,10 +193,15 @@ pub fn generate(spec: &GeometrySpec, seed: u64) -> Result<Generated, GeometryErr
     stats.aggregate_fraction_achieved = placed / (f.simulated_share() * volume);
     if pack.unplaced > 0 {
         stats.warnings.push(format!(
-            "placement stopped after {} draws for one particle: {} of {} particles placed, aggregate fraction {:.4} of {:.4} achieved",
-            spec.max_trials,
-            pack.centres.len(),
+            "{} of {} particles could not be placed ({} draws each{}): aggregate fraction {:.4} of {:.4} achieved",
+            pack.unplaced,
             diameters.len(),
+            spec.max_trials,
+            if pack.stopped {
+                format!("; placement stopped after {} failures", packing::MAX_FAILURES)
+            } else {
+                String::new()
+            },
             stats.aggregate_fraction_achieved,
             va
         ));

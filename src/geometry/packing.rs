@@ -7,13 +7,18 @@
 //!    factor of rule 1 applied to the surface), so no particle touches or crosses the surface.
 //!
 //! Neighbours are found through a hash grid of cell side $1.1\,d_a$, which bounds both interaction
-//! distances (27 cells per test). A particle gets at most `max_trials` draws; if one cannot be placed,
-//! placement stops there and the achieved volume fraction is reported (never a hang).
+//! distances (27 cells per test). A particle gets at most `max_trials` draws; one that cannot be
+//! placed is skipped (the smaller ones after it may still fit), and after [`MAX_FAILURES`] skipped
+//! particles placement stops; the caller reports the achieved volume fraction (never a hang: the
+//! work is bounded by (particles + `MAX_FAILURES`) · `max_trials` draws).
 
 use super::grid::{HashGrid, dist2};
 use super::sieve::unit;
 use super::specimen::Solid;
 use rand::RngCore;
+
+/// Particles that may fail placement before it stops.
+pub const MAX_FAILURES: usize = 10;
 
 /// Placement rules (spec §1.4).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -32,8 +37,11 @@ pub struct Packing {
     /// Centres and diameters of the placed particles, largest first.
     pub centres: Vec<[f64; 3]>,
     pub diameters: Vec<f64>,
-    /// Number of particles that could not be placed (0 if all were).
+    /// Number of particles that could not be placed (0 if all were): skipped ones plus those never
+    /// tried because placement stopped.
     pub unplaced: usize,
+    /// Whether placement stopped early after [`MAX_FAILURES`] failures.
+    pub stopped: bool,
     /// Total draws.
     pub trials: u64,
 }
@@ -55,6 +63,7 @@ pub fn place(
     }
     let clear_b = 0.55 * rules.d0;
     let mut out = Packing::default();
+    let mut failures = 0;
     for (n, &d) in diameters.iter().enumerate() {
         let r = 0.5 * d;
         let margin = 1.1 * r;
@@ -82,9 +91,14 @@ pub fn place(
             }
         }
         if !placed {
-            out.unplaced = diameters.len() - n;
-            break;
+            failures += 1;
+            if failures >= MAX_FAILURES {
+                out.stopped = true;
+                out.unplaced = failures - 1 + (diameters.len() - n);
+                return out;
+            }
         }
     }
+    out.unplaced = failures;
     out
 }
