@@ -370,27 +370,17 @@ impl<'a> Builder<'a> {
         }
     }
 
-    /// Conflict test with caching in `state`.
-    #[inline]
+    /// Conflict test with caching in `state` (states of earlier insertions are below `4·stamp`).
+    #[inline(always)]
     fn conflicts(&mut self, t: u32, p: &[f64; 3]) -> bool {
         let base = 4 * self.stamp;
         let s = self.state[t as usize];
-        if s == base || s == base + 2 {
-            return true;
-        }
-        if s == base + 1 {
-            return false;
+        if s >= base {
+            return s != base + 1;
         }
         let tv = self.tets[t as usize].v;
         let c = if tv[3] == GHOST {
-            let o = orient(self.p(tv[0]), self.p(tv[1]), self.p(tv[2]), p);
-            if o != 0.0 {
-                o > 0.0
-            } else {
-                // On the hull plane: agree with the finite tet behind the hull face.
-                let f = self.tets[t as usize].n[3];
-                self.conflicts(f, p)
-            }
+            self.ghost_conflicts(t, &tv, p)
         } else {
             in_sphere(
                 [self.p(tv[0]), self.p(tv[1]), self.p(tv[2]), self.p(tv[3])],
@@ -398,6 +388,29 @@ impl<'a> Builder<'a> {
             )
         };
         self.state[t as usize] = base + if c { 2 } else { 1 };
+        c
+    }
+
+    /// Ghost tet (a, b, c, ∞): p beyond the hull face, or on its plane and in conflict with the
+    /// finite tet behind the face (whose answer is cached too, so the two always agree).
+    #[inline(never)]
+    fn ghost_conflicts(&mut self, t: u32, tv: &[u32; 4], p: &[f64; 3]) -> bool {
+        let o = orient(self.p(tv[0]), self.p(tv[1]), self.p(tv[2]), p);
+        if o != 0.0 {
+            return o > 0.0;
+        }
+        let base = 4 * self.stamp;
+        let f = self.tets[t as usize].n[3];
+        let s = self.state[f as usize];
+        if s >= base {
+            return s != base + 1;
+        }
+        let fv = self.tets[f as usize].v;
+        let c = in_sphere(
+            [self.p(fv[0]), self.p(fv[1]), self.p(fv[2]), self.p(fv[3])],
+            p,
+        );
+        self.state[f as usize] = base + if c { 2 } else { 1 };
         c
     }
 

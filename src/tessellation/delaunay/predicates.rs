@@ -15,6 +15,17 @@
 //! Walking down the ranks until a coefficient is non-zero gives a sign for every input, so no five
 //! points are ever cospherical and the Delaunay tetrahedralization is unique. The rule is independent
 //! of insertion order because the ranks depend only on coordinates.
+//!
+//! **Filters.** Both predicates first evaluate their determinant in floating point, translated to
+//! the last point, and accept its sign when it exceeds an error bound of the form $c\,M^k$, where
+//! $M$ is the largest coordinate difference ($k=3$ for orient, $k=5$ for insphere). The sum of the
+//! absolute values of the monomials is at most $6M^3$ (orient: 6 products of 3 differences) or
+//! $72M^5$ (insphere: 4 lifts $\le 3M^2$ times 3×3 minors of 6 products $\le M^3$); the rounding error
+//! of the evaluation is below $7\epsilon$ resp. $16\epsilon$ times that sum (Shewchuk's bounds for
+//! the same evaluation order, $\epsilon=2^{-53}$). The constants used, $c = 5\cdot10^{-14}$ and
+//! $c = 10^{-12}$, exceed $42\epsilonpprox 4.7\cdot10^{-15}$ and $1152\epsilonpprox2.6\cdot10^{-13}$
+//! by a safe margin. Otherwise (and outside $10^{-50}<M<10^{50}$, where under- or overflow could
+//! void the bound) the exact adaptive predicates of `robust` decide.
 
 use robust::Coord3D;
 
@@ -27,9 +38,41 @@ fn c(p: &[f64; 3]) -> Coord3D<f64> {
     }
 }
 
+const ORIENT_BOUND: f64 = 5e-14;
+const INSPHERE_BOUND: f64 = 1e-12;
+
+#[inline(always)]
+fn diff(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+#[inline(always)]
+fn max_abs(v: &[[f64; 3]]) -> f64 {
+    let mut m: f64 = 0.0;
+    for p in v {
+        m = m.max(p[0].abs()).max(p[1].abs()).max(p[2].abs());
+    }
+    m
+}
+
+#[inline(always)]
+fn in_filter_range(m: f64) -> bool {
+    m > 1e-50 && m < 1e50
+}
+
 /// Exact orientation: positive if (a, b, c, d) has positive signed volume, zero if coplanar.
 #[inline]
 pub fn orient(a: &[f64; 3], b: &[f64; 3], cc: &[f64; 3], d: &[f64; 3]) -> f64 {
+    let (p, q, r) = (diff(a, d), diff(b, d), diff(cc, d));
+    // det[a−d; b−d; c−d] = −6 V.
+    let det = p[0] * (q[1] * r[2] - q[2] * r[1])
+        + q[0] * (r[1] * p[2] - r[2] * p[1])
+        + r[0] * (p[1] * q[2] - p[2] * q[1]);
+    let m = max_abs(&[p, q, r]);
+    let bound = ORIENT_BOUND * m * m * m;
+    if in_filter_range(m) && det.abs() > bound {
+        return -det;
+    }
     -robust::orient3d(c(a), c(b), c(cc), c(d))
 }
 
@@ -43,6 +86,29 @@ pub fn insphere_exact(
     d: &[f64; 3],
     e: &[f64; 3],
 ) -> f64 {
+    let (pa, pb, pc, pd) = (diff(a, e), diff(b, e), diff(cc, e), diff(d, e));
+    // xy minors
+    let ab = pa[0] * pb[1] - pb[0] * pa[1];
+    let bc = pb[0] * pc[1] - pc[0] * pb[1];
+    let cd = pc[0] * pd[1] - pd[0] * pc[1];
+    let ad = pa[0] * pd[1] - pd[0] * pa[1];
+    let ac = pa[0] * pc[1] - pc[0] * pa[1];
+    let bd = pb[0] * pd[1] - pd[0] * pb[1];
+    // 3×3 minors (rows), expanded along z
+    let abc = pa[2] * bc - pb[2] * ac + pc[2] * ab;
+    let bcd = pb[2] * cd - pc[2] * bd + pd[2] * bc;
+    let acd = pa[2] * cd - pc[2] * ad + pd[2] * ac;
+    let abd = pa[2] * bd - pb[2] * ad + pd[2] * ab;
+    let lift = |p: &[f64; 3]| p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+    // 4×4 lifted determinant, expanded along the lift column.
+    let det = -lift(&pa) * bcd + lift(&pb) * acd - lift(&pc) * abd + lift(&pd) * abc;
+    let m = max_abs(&[pa, pb, pc, pd]);
+    let bound = INSPHERE_BOUND * m * m * m * m * m;
+    if in_filter_range(m) && det.abs() > bound {
+        // For a positively oriented tet (−6V = det[a−d; b−d; c−d] < 0) the lifted determinant is
+        // negative when e is inside.
+        return -det;
+    }
     // (b, a, c, d) is positively oriented in the convention of `robust`.
     robust::insphere(c(b), c(a), c(cc), c(d), c(e))
 }
@@ -101,6 +167,65 @@ fn in_sphere_tie(t: [&[f64; 3]; 4], e: &[f64; 3]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn filters_agree_with_the_exact_predicates() {
+        // Random points, nearly degenerate ones (tiny offsets from planes and spheres) and exactly
+        // degenerate grid points: the filtered sign must equal the adaptive exact sign.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut r = |s: f64| rng.random::<f64>() * s;
+        for k in 0..20_000 {
+            let scale = [1.0, 100.0, 1e-3][k % 3];
+            let mut p: Vec<[f64; 3]> = (0..5).map(|_| [r(scale), r(scale), r(scale)]).collect();
+            match k % 4 {
+                // d nearly on the plane of a, b, c
+                1 => {
+                    let t = (r(1.0), r(1.0));
+                    for i in 0..3 {
+                        p[3][i] = p[0][i]
+                            + t.0 * (p[1][i] - p[0][i])
+                            + t.1 * (p[2][i] - p[0][i])
+                            + (r(2.0) - 1.0) * 1e-15 * scale;
+                    }
+                }
+                // all five on a sphere, up to rounding
+                2 => {
+                    for q in p.iter_mut() {
+                        let (u, v) = (r(std::f64::consts::TAU), r(std::f64::consts::PI));
+                        *q = [
+                            scale * v.sin() * u.cos(),
+                            scale * v.sin() * u.sin(),
+                            scale * v.cos(),
+                        ];
+                    }
+                }
+                // integer grid: exact ties
+                3 => {
+                    for q in p.iter_mut() {
+                        *q = [(r(3.0)).floor(), (r(3.0)).floor(), (r(3.0)).floor()];
+                    }
+                }
+                _ => {}
+            }
+            let exact_o = -robust::orient3d(c(&p[0]), c(&p[1]), c(&p[2]), c(&p[3]));
+            let sign = |x: f64| (x > 0.0) as i8 - (x < 0.0) as i8;
+            assert_eq!(
+                sign(orient(&p[0], &p[1], &p[2], &p[3])),
+                sign(exact_o),
+                "case {k}"
+            );
+            if exact_o > 0.0 {
+                let exact_s = robust::insphere(c(&p[1]), c(&p[0]), c(&p[2]), c(&p[3]), c(&p[4]));
+                let s = insphere_exact(&p[0], &p[1], &p[2], &p[3], &p[4]);
+                assert_eq!(
+                    (s > 0.0, s < 0.0),
+                    (exact_s > 0.0, exact_s < 0.0),
+                    "case {k}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn signs_match_the_signed_volume_convention() {
