@@ -20,11 +20,13 @@
 //! the last point, and accept its sign when it exceeds an error bound of the form $c\,M^k$, where
 //! $M$ is the largest coordinate difference ($k=3$ for orient, $k=5$ for insphere). The sum of the
 //! absolute values of the monomials is at most $6M^3$ (orient: 6 products of 3 differences) or
-//! $72M^5$ (insphere: 4 lifts $\le 3M^2$ times 3×3 minors of 6 products $\le M^3$); the rounding error
-//! of the evaluation is below $7\epsilon$ resp. $16\epsilon$ times that sum (Shewchuk's bounds for
-//! the same evaluation order, $\epsilon=2^{-53}$). The constants used, $c = 5\cdot10^{-14}$ and
-//! $c = 10^{-12}$, exceed $42\epsilonpprox 4.7\cdot10^{-15}$ and $1152\epsilonpprox2.6\cdot10^{-13}$
-//! by a safe margin. Otherwise (and outside $10^{-50}<M<10^{50}$, where under- or overflow could
+//! $72M^5$ (insphere: 4 lifts of 3 squares times 3×3 minors of 6 products, each monomial
+//! $\le M^5$). Counting one rounding per difference and per operation on the longest path of the
+//! evaluation, each monomial carries a relative error of at most $8\epsilon$ (orient: 3 differences,
+//! 5 operations) resp. $17\epsilon$ (insphere: 5 differences, 12 operations), $\epsilon=2^{-53}$, so
+//! the error is below $48\epsilon M^3\approx5.3\cdot10^{-15}M^3$ resp.
+//! $1224\epsilon M^5\approx2.7\cdot10^{-13}M^5$. The constants used, $c = 5\cdot10^{-14}$ and
+//! $c = 10^{-12}$, exceed these by a factor ≥ 3.7. Otherwise (and outside $10^{-50}<M<10^{50}$, where under- or overflow could
 //! void the bound) the exact adaptive predicates of `robust` decide.
 
 use robust::Coord3D;
