@@ -12,6 +12,9 @@
 //! $\pi d^3/6$ accumulated until the next one would exceed $V_{a0}$ (that one is dropped); the list is
 //! returned largest first. Expected count $N\approx V_{a0}/(\pi\,\mathbb E[d^3]/6)$ with
 //! $\mathbb E[d^3]=\dfrac{q\,d_0^{\,q}\,(d_a^{\,n_F}-d_0^{\,n_F})}{n_F\,(1-(d_0/d_a)^q)}$.
+//!
+//! Powers are evaluated with the pure-Rust `libm` (not the platform's C library), so the same seed
+//! gives bit-identical diameters on every platform.
 
 use crate::error::GeometryError;
 use rand::RngCore;
@@ -59,7 +62,7 @@ impl Fuller {
 
     /// Sieve curve $F(d)=(d/d_a)^{n_F}$ (volume fraction passing).
     pub fn passing(&self, d: f64) -> f64 {
-        (d / self.da).powf(self.n)
+        libm::pow(d / self.da, self.n)
     }
 
     /// Fraction of the aggregate volume that is simulated, $1-(d_0/d_a)^{n_F}$.
@@ -74,7 +77,7 @@ impl Fuller {
         }
         let q = self.q();
         let d = d.clamp(self.d0, self.da);
-        (1.0 - (self.d0 / d).powf(q)) / (1.0 - (self.d0 / self.da).powf(q))
+        (1.0 - libm::pow(self.d0 / d, q)) / (1.0 - libm::pow(self.d0 / self.da, q))
     }
 
     /// Volume fraction of the simulated particles finer than d: $(F(d)-F(d_0))/(1-F(d_0))$.
@@ -92,7 +95,7 @@ impl Fuller {
             return self.d0;
         }
         let q = self.q();
-        self.d0 * (1.0 - r * (1.0 - (self.d0 / self.da).powf(q))).powf(-1.0 / q)
+        self.d0 * libm::pow(1.0 - r * (1.0 - libm::pow(self.d0 / self.da, q)), -1.0 / q)
     }
 
     /// $\mathbb E[d^3]$ under the number density.
@@ -101,8 +104,8 @@ impl Fuller {
             return self.d0.powi(3);
         }
         let (q, n) = (self.q(), self.n);
-        q * self.d0.powf(q) * (self.da.powf(n) - self.d0.powf(n))
-            / (n * (1.0 - (self.d0 / self.da).powf(q)))
+        q * libm::pow(self.d0, q) * (libm::pow(self.da, n) - libm::pow(self.d0, n))
+            / (n * (1.0 - libm::pow(self.d0 / self.da, q)))
     }
 
     /// Simulated aggregate volume $V_{a0}$ for aggregate fraction `va` and specimen volume `v`.

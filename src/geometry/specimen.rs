@@ -13,7 +13,8 @@
 //! circle by at most the sagitta $R\,(1-\cos(\pi/N))$. With bearing strips of width $b$ the disc is
 //! cut flat at $y=\pm\sqrt{R^2-b^2/4}$: the two flats are the contact strips of the loading platens.
 //! The volume of the polygonal prism is what is meshed (and what the cells sum to); the analytic
-//! volume of the curved shape is reported beside it.
+//! volume of the curved shape is reported beside it. Trigonometric functions come from the
+//! pure-Rust `libm`, so polygon vertices are bit-identical on every platform.
 
 use crate::error::GeometryError;
 
@@ -251,7 +252,7 @@ pub fn circle(r: f64, h: f64) -> Vec<[f64; 2]> {
     (0..n)
         .map(|k| {
             let t = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
-            [r * t.cos(), r * t.sin()]
+            [r * libm::cos(t), r * libm::sin(t)]
         })
         .collect()
 }
@@ -262,14 +263,14 @@ pub fn flattened_circle(r: f64, b: f64, h: f64) -> Vec<[f64; 2]> {
     use std::f64::consts::PI;
     let hb = 0.5 * b;
     let ys = (r * r - hb * hb).sqrt();
-    let phi = ys.atan2(hb); // angle of the flat's right end point
+    let phi = libm::atan2(ys, hb); // angle of the flat's right end point
     let mut out = Vec::new();
     // Right arc from −φ to φ (end points are the flat ends, written exactly below).
     let arc = |from: f64, to: f64, out: &mut Vec<[f64; 2]>| {
         let n = (((to - from) * r / h).ceil() as usize).max(2);
         for k in 1..n {
             let t = from + (to - from) * k as f64 / n as f64;
-            out.push([r * t.cos(), r * t.sin()]);
+            out.push([r * libm::cos(t), r * libm::sin(t)]);
         }
     };
     let flat = |y: f64, x0: f64, x1: f64, out: &mut Vec<[f64; 2]>| {
