@@ -270,10 +270,11 @@ impl Scene {
                 ))
             }
             (Some(v), false) => {
-                for k in ["cement_density", "water_density"] {
-                    if (k == "cement_density" && p.cement_density.is_some())
-                        || (k == "water_density" && p.water_density.is_some())
-                    {
+                for (k, given) in [
+                    ("cement_density", p.cement_density.is_some()),
+                    ("water_density", p.water_density.is_some()),
+                ] {
+                    if given {
                         return Err(key_err(
                             "particles",
                             k,
