@@ -61,7 +61,15 @@ impl<'a> Grid<'a> {
 
     /// The document as a string.
     pub fn to_xml(&self, enc: Encoding) -> String {
-        let mut s = String::with_capacity(64 * self.points.len() + 1024);
+        let mut out = Vec::new();
+        self.write_to(&mut out, enc)
+            .expect("writing to memory cannot fail");
+        String::from_utf8(out).expect("the document is ASCII")
+    }
+
+    /// Writes the document to `w`, one array at a time (the memory peak is one array's text).
+    pub fn write_to(&self, w: &mut impl std::io::Write, enc: Encoding) -> std::io::Result<()> {
+        let mut s = String::new();
         s.push_str("<?xml version=\"1.0\"?>\n");
         s.push_str(
             "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n",
@@ -73,51 +81,52 @@ impl<'a> Grid<'a> {
             self.points.len(),
             self.types.len()
         );
-        if !self.point_data.is_empty() {
-            s.push_str("      <PointData>\n");
-            for a in &self.point_data {
-                array(&mut s, a, enc);
+        let mut flush = |s: &mut String| -> std::io::Result<()> {
+            w.write_all(s.as_bytes())?;
+            s.clear();
+            Ok(())
+        };
+        for (tag, data) in [
+            ("PointData", &self.point_data),
+            ("CellData", &self.cell_data),
+        ] {
+            if data.is_empty() {
+                continue;
             }
-            s.push_str("      </PointData>\n");
-        }
-        if !self.cell_data.is_empty() {
-            s.push_str("      <CellData>\n");
-            for a in &self.cell_data {
+            let _ = writeln!(s, "      <{tag}>");
+            for a in data {
                 array(&mut s, a, enc);
+                flush(&mut s)?;
             }
-            s.push_str("      </CellData>\n");
+            let _ = writeln!(s, "      </{tag}>");
         }
         let flat: Vec<f64> = self.points.iter().flatten().copied().collect();
         s.push_str("      <Points>\n");
-        array(
-            &mut s,
-            &DataArray {
-                name: "Points",
-                components: 3,
-                values: Values::F64(&flat),
-            },
-            enc,
-        );
+        let points = DataArray {
+            name: "Points",
+            components: 3,
+            values: Values::F64(&flat),
+        };
+        array(&mut s, &points, enc);
+        flush(&mut s)?;
         s.push_str("      </Points>\n      <Cells>\n");
         int64_array(&mut s, "connectivity", &self.connectivity, enc);
+        flush(&mut s)?;
         int64_array(&mut s, "offsets", &self.offsets, enc);
-        array(
-            &mut s,
-            &DataArray {
-                name: "types",
-                components: 1,
-                values: Values::U8(&self.types),
-            },
-            enc,
-        );
+        let types = DataArray {
+            name: "types",
+            components: 1,
+            values: Values::U8(&self.types),
+        };
+        array(&mut s, &types, enc);
         s.push_str("      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n");
-        s
+        flush(&mut s)
     }
 
     /// Writes the grid to `path`.
     pub fn write(&self, path: &Path, enc: Encoding) -> std::io::Result<()> {
         let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
-        f.write_all(self.to_xml(enc).as_bytes())?;
+        self.write_to(&mut f, enc)?;
         f.flush()
     }
 }
