@@ -6,7 +6,7 @@
 //! with $v_a$ the aggregate volume fraction, given directly or from the mix,
 //! $v_a = 1 - c/\rho_c - (w/c)\,c/\rho_w - v_{air}$.
 //!
-//! The number density consistent with $F$ on $[d_0,d_a]$ is $f(d)\propto d^{-(q+1)}$, $q=3-n_F$, with
+//! The number density consistent with $F$ on $\[d_0,d_a\]$ is $f(d)\propto d^{-(q+1)}$, $q=3-n_F$, with
 //! cumulative $P(d)=\dfrac{1-(d_0/d)^q}{1-(d_0/d_a)^q}$, sampled by inversion
 //! $d=d_0\,[1-r\,(1-(d_0/d_a)^q)]^{-1/q}$, $r\sim U(0,1)$. Diameters are drawn and their volumes
 //! $\pi d^3/6$ accumulated until the next one would exceed $V_{a0}$ (that one is dropped); the list is

@@ -1,6 +1,6 @@
 //! Specimen shapes of the four validation experiments (spec §1.3, §1.5, §8) and their solids.
 //!
-//! Coordinates (mm). Box-like specimens occupy $[0,L_x]\times[0,L_y]\times[0,L_z]$. The notched beam of
+//! Coordinates (mm). Box-like specimens occupy $\[0,L_x\]\times\[0,L_y\]\times\[0,L_z\]$. The notched beam of
 //! three-point bending lies along x (length $L$), across y (thickness $b$), with z up (depth $D$);
 //! its notch is the plane $x=L/2$ from the bottom face $z=0$ up to $z=a_0$, through the whole
 //! thickness, of zero width (spec §1.5 PROPOSAL: lattice elements crossing it are cut after the
@@ -66,7 +66,7 @@ impl Notch {
 /// The solid that is meshed.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Solid {
-    /// Axis-aligned box $[0, h_0]\times[0,h_1]\times[0,h_2]$.
+    /// Axis-aligned box $\[0, h_0\]\times\[0,h_1\]\times\[0,h_2\]$.
     Box { hi: [f64; 3] },
     /// Prism of height `height` (z from 0) over a convex counter-clockwise polygon in the xy plane.
     Extruded { outline: Vec<[f64; 2]>, height: f64 },

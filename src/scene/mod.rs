@@ -23,8 +23,8 @@
 //! `cement_density` (3150) and `water_density` (1000, kg/m³); `air` defaults to 0.
 //!
 //! Every table rejects unknown keys; a key that does not apply to the chosen shape is an error too.
-//! Errors name the file, the line and the key. Tables that later stages add ([loading], [solver],
-//! [supports], [output]) are not read yet and are therefore rejected as unknown.
+//! Errors name the file, the line and the key. Tables that later stages add (\[loading\], \[solver\],
+//! \[supports\], \[output\]) are not read yet and are therefore rejected as unknown.
 
 use crate::error::{GeometryError, SceneError};
 use crate::geometry::{AggregateVolume, Fuller, GeometrySpec, Specimen};
