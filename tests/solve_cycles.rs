@@ -204,6 +204,13 @@ impl StaticProblem for Inject {
         self.pending = self.inner.commits % 3 == 0;
         Ok(s)
     }
+    fn adopt_flags(&mut self, u: &[f64], l: f64) -> Result<usize, SolveError> {
+        let s = self.inner.adopt_flags(u, l)?;
+        if s > 0 {
+            self.pending = true;
+        }
+        Ok(s)
+    }
     fn new_snapshot(&self) -> Self::Snapshot {
         self.inner.new_snapshot()
     }

@@ -28,9 +28,11 @@
 //! from a load-factor step on the initial tangent ([`InitialStep`]).
 //!
 //! **Path switch** (§4.3): after convergence the problem commits (flags switch); with
-//! [`PathSwitch::A`] the out-of-balance is carried into the next increment, with
-//! [`PathSwitch::B`] the corrector of the same increment is re-run (same constraint, fresh tangent)
-//! and committed again until no flag changes, at most `max_passes` times.
+//! [`PathSwitch::A`] the out-of-balance is carried into the next increment; with
+//! [`PathSwitch::B`] the committed histories first take the new branch flags
+//! ([`StaticProblem::adopt_flags`]) and the same increment is re-solved from the same start (same
+//! constraint, fresh tangent, warm start from the converged increment) until no flag changes, at
+//! most `max_passes` re-solves, and only then committed.
 //!
 //! Nothing is allocated per iteration: all work vectors are sized in [`Stepper::prepare`].
 
@@ -69,7 +71,8 @@ pub enum PathSwitch {
     /// Carry the out-of-balance into the next increment.
     #[default]
     A,
-    /// Re-run the corrector of the same increment until no flag changes (at most `max_passes`).
+    /// Re-solve the increment with the new flags until no flag changes (at most `max_passes`
+    /// re-solves; spec: 3), then commit.
     B { max_passes: usize },
 }
 
@@ -504,29 +507,32 @@ impl<P: StaticProblem> Stepper<P> for ArcLength {
         let e0 = norm2(&self.du) * rhs_norm;
         self.tan.uses = 1;
         let (mut iterations, mut norms) = self.iterate(p, st, dl, times, k, e0, false)?;
-        let mut measures = p.measures();
-        p.reactions_into(&mut self.reactions);
-        let lt = st.lambda + self.dlam;
-        let mut last = timed(&mut times.commit, &mut times.commits, || {
-            p.commit(&self.ut, lt)
-        })?;
-        let mut switched = last;
+        let mut switched = 0;
         let mut passes = 1;
         if let PathSwitch::B { max_passes } = self.options.path_switch {
-            while last > 0 && passes <= max_passes {
+            // Option B: re-solve the increment from the same start with the new flags until no
+            // flag changes (at most `max_passes` re-solves), then commit.
+            loop {
+                let lt = st.lambda + self.dlam;
+                let s = timed(&mut times.commit, &mut times.commits, || {
+                    p.adopt_flags(&self.ut, lt)
+                })?;
+                switched += s;
+                if s == 0 || passes > max_passes {
+                    break;
+                }
                 let (it, n) = self.iterate(p, st, dl, times, k, e0, true)?;
                 iterations += it;
                 norms = n;
-                measures = p.measures();
-                p.reactions_into(&mut self.reactions);
-                let lt = st.lambda + self.dlam;
-                last = timed(&mut times.commit, &mut times.commits, || {
-                    p.commit(&self.ut, lt)
-                })?;
-                switched += last;
                 passes += 1;
             }
         }
+        let measures = p.measures();
+        p.reactions_into(&mut self.reactions);
+        let lt = st.lambda + self.dlam;
+        switched += timed(&mut times.commit, &mut times.commits, || {
+            p.commit(&self.ut, lt)
+        })?;
         // The new committed state and its out-of-balance (nonzero after a switch: option A).
         st.u.copy_from_slice(&self.ut);
         st.lambda += self.dlam;

@@ -275,27 +275,29 @@ impl<P: StaticProblem> Stepper<P> for DisplacementControl {
                 reason: Failure::Jump,
             });
         }
-        let mut measures = p.measures();
-        p.reactions_into(&mut self.reactions);
-        let mut last = timed(&mut times.commit, &mut times.commits, || {
-            p.commit(&self.ut, lt)
-        })?;
-        let mut switched = last;
+        let mut switched = 0;
         let mut passes = 1;
         if let PathSwitch::B { max_passes } = self.options.path_switch {
-            while last > 0 && passes <= max_passes {
+            // Option B: re-solve the increment with the new flags until no flag changes.
+            loop {
+                let s = timed(&mut times.commit, &mut times.commits, || {
+                    p.adopt_flags(&self.ut, lt)
+                })?;
+                switched += s;
+                if s == 0 || passes > max_passes {
+                    break;
+                }
                 let (it, n) = self.iterate(p, st, lt, times, k, e0, true)?;
                 iterations += it;
                 norms = n;
-                measures = p.measures();
-                p.reactions_into(&mut self.reactions);
-                last = timed(&mut times.commit, &mut times.commits, || {
-                    p.commit(&self.ut, lt)
-                })?;
-                switched += last;
                 passes += 1;
             }
         }
+        let measures = p.measures();
+        p.reactions_into(&mut self.reactions);
+        switched += timed(&mut times.commit, &mut times.commits, || {
+            p.commit(&self.ut, lt)
+        })?;
         st.u.copy_from_slice(&self.ut);
         st.lambda = lt;
         st.last_du.copy_from_slice(&self.du);

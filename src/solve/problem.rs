@@ -16,7 +16,11 @@
 //!   factorization.
 //! - [`StaticProblem::commit`] accepts a converged $(u,\lambda)$: trial histories are computed and
 //!   swapped in, with the adaptive path switch of spec §4.3; it returns the number of switched
-//!   facets.
+//!   facets (option A of §4.3: the out-of-balance of the switched facets is carried forward).
+//! - [`StaticProblem::adopt_flags`] serves option B: at a converged $(u,\lambda)$ it computes the trial
+//!   histories and gives the *committed* (start-of-increment) history of every switched facet the
+//!   new branch flags (`FacetLaw::with_flags_of`), nothing else; the increment is then re-solved
+//!   from the same start with these flags.
 //! - [`StaticProblem::save`] / [`StaticProblem::restore`] copy the whole committed material state, so a
 //!   cut-back restores it bit for bit.
 //!
@@ -99,6 +103,14 @@ pub trait StaticProblem {
     /// switch (spec §4.3) and makes them the committed state. Returns the number of facets whose
     /// branch flag switched.
     fn commit(&mut self, u: &[f64], lambda: f64) -> Result<usize, SolveError>;
+
+    /// Option B of the path switch: gives the committed histories the branch flags the trial
+    /// histories at $(u,\lambda)$ would have, without committing anything else; returns the number of
+    /// facets whose flag changed. Problems without branch flags keep the default (no change, 0),
+    /// for which option B reduces to option A.
+    fn adopt_flags(&mut self, _u: &[f64], _lambda: f64) -> Result<usize, SolveError> {
+        Ok(0)
+    }
 
     /// A snapshot buffer sized for this problem.
     fn new_snapshot(&self) -> Self::Snapshot;

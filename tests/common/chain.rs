@@ -17,6 +17,8 @@ pub trait SpringLaw {
     fn force(&self, d: f64, h: &Self::H) -> (f64, f64);
     /// History after a converged opening `d`; `true` if the branch flag switched.
     fn update(&self, d: f64, h: &Self::H) -> (Self::H, bool);
+    /// The committed history `h` with the branch flag of `trial` (path switch option B).
+    fn with_flags_of(&self, h: &Self::H, trial: &Self::H) -> Self::H;
 }
 
 /// A linear bar (no history).
@@ -147,7 +149,7 @@ pub struct Chain<L: SpringLaw> {
     q: Vec<f64>,
     w: Vec<f64>,
     lu: DenseLu,
-    /// History commits so far.
+    /// History writes so far (commits, and flag adoptions that changed something).
     pub commits: usize,
 }
 
@@ -356,6 +358,25 @@ impl<L: SpringLaw> StaticProblem for Chain<L> {
             }
         }
         self.commits += 1;
+        Ok(switched)
+    }
+
+    fn adopt_flags(&mut self, u: &[f64], lambda: f64) -> Result<usize, SolveError> {
+        self.expand(u, lambda);
+        let mut switched = 0;
+        for e in 0..self.elements.len() {
+            let (i, j, kind) = self.elements[e];
+            if let Kind::Spring(l) = kind {
+                let (h, s) = self.laws[l].update(self.x[j] - self.x[i], &self.hist[l]);
+                if s {
+                    self.hist[l] = self.laws[l].with_flags_of(&self.hist[l], &h);
+                    switched += 1;
+                }
+            }
+        }
+        if switched > 0 {
+            self.commits += 1;
+        }
         Ok(switched)
     }
 

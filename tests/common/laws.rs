@@ -87,4 +87,11 @@ impl SpringLaw for SmoothSoftening {
             (*h, false)
         }
     }
+
+    fn with_flags_of(&self, h: &SpringHistory, trial: &SpringHistory) -> SpringHistory {
+        SpringHistory {
+            dmax: h.dmax,
+            lim: trial.lim,
+        }
+    }
 }
