@@ -1,5 +1,7 @@
-//! `ldpm elastic`: uniaxial elastic compression of a built-in jittered box lattice; prints the apparent
-//! E and ν next to the literature relation (spec §2.5).
+//! `ldpm elastic [SCENE]`: uniaxial elastic compression of a lattice; prints the apparent E and ν next
+//! to the literature relation (spec §2.5). With a scene (a prism specimen), the particle lattice of the
+//! scene is generated; without one, the built-in scene `examples/scenes/elastic_cube.toml` (a 50 mm
+//! particle cube) is used, and `--block` selects a jittered structured box lattice instead.
 
 use anyhow::Context;
 use ldpm::lattice::block_lattice;
@@ -7,9 +9,17 @@ use ldpm::material::Elastic;
 use ldpm::model::Model;
 use ldpm::uniaxial::{lattice_estimate, uniaxial_compression};
 
+/// The default scene: a 50 mm particle cube.
+const BUILTIN: &str = include_str!("../../../examples/scenes/elastic_cube.toml");
+
 #[derive(clap::Args)]
 pub struct Args {
-    /// Cells per side of the box lattice (nodes = (n+1)^3).
+    /// Scene whose (prism) specimen is meshed; default: the built-in 50 mm cube.
+    scene: Option<std::path::PathBuf>,
+    /// Use a jittered structured box lattice (see --cells, --size, --jitter, --seed) instead of a scene.
+    #[arg(long, conflicts_with = "scene")]
+    block: bool,
+    /// With --block: cells per side of the box lattice (nodes = (n+1)^3).
     #[arg(long, default_value_t = 6)]
     cells: usize,
     /// Side of the cube, mm.
@@ -31,8 +41,24 @@ pub struct Args {
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let t0 = std::time::Instant::now();
-    let tess = block_lattice([a.cells; 3], [a.size; 3], a.jitter, a.seed)
-        .context("building the lattice")?;
+    let tess = if a.block {
+        block_lattice([a.cells; 3], [a.size; 3], a.jitter, a.seed)
+            .context("building the lattice")?
+    } else {
+        let (scene, name) = match &a.scene {
+            Some(path) => (ldpm::scene::Scene::load(path)?, path.display().to_string()),
+            None => (
+                ldpm::scene::Scene::parse(BUILTIN, "built-in elastic_cube.toml")?,
+                "built-in elastic_cube.toml".into(),
+            ),
+        };
+        if scene.specimen.shape != ldpm::scene::Shape::Prism {
+            anyhow::bail!("{name}: [specimen] shape must be \"prism\" for the uniaxial test");
+        }
+        let g = ldpm::geometry::generate(&scene.geometry_spec()?, scene.seed)?;
+        println!("scene {name}: seed {}", scene.seed);
+        g.tessellate()?.0
+    };
     let (nodes, tets, facets) = (tess.n_nodes(), tess.n_tets(), tess.n_facets());
     let model = Model::new(tess, Elastic::new(a.e0, a.alpha)?)?;
     let r = uniaxial_compression(&model, 1e-4, 1e-10, 50_000)?;
