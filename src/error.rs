@@ -7,7 +7,11 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum MeshError {
     #[error("{file}: line {line}: {reason}")]
-    Parse { file: String, line: usize, reason: String },
+    Parse {
+        file: String,
+        line: usize,
+        reason: String,
+    },
     #[error("{file}: {source}")]
     Io {
         file: String,
@@ -26,7 +30,11 @@ pub enum MeshError {
 #[derive(Debug, Error, PartialEq)]
 pub enum MaterialError {
     #[error("material parameter `{name}` = {value}: {reason}")]
-    BadParameter { name: &'static str, value: f64, reason: &'static str },
+    BadParameter {
+        name: &'static str,
+        value: f64,
+        reason: &'static str,
+    },
     #[error("material: {0}")]
     Invalid(String),
 }
@@ -39,7 +47,11 @@ pub enum ModelError {
     #[error(transparent)]
     Material(#[from] MaterialError),
     #[error("dimension mismatch in {what}: expected {expected}, got {got}")]
-    Dimension { what: &'static str, expected: usize, got: usize },
+    Dimension {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
     #[error("non-finite value in {what} at index {index}")]
     NonFinite { what: &'static str, index: usize },
 }

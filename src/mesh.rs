@@ -48,7 +48,11 @@ pub(crate) fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 }
 #[inline]
 pub(crate) fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 impl TetMesh {
@@ -58,7 +62,10 @@ impl TetMesh {
     pub fn new(nodes: Vec<Node>, mut tets: Vec<[u32; 4]>) -> Result<Self, MeshError> {
         for (i, n) in nodes.iter().enumerate() {
             if !n.x.iter().all(|c| c.is_finite()) {
-                return Err(MeshError::BadNode { node: i, reason: "coordinate is not finite".into() });
+                return Err(MeshError::BadNode {
+                    node: i,
+                    reason: "coordinate is not finite".into(),
+                });
             }
             if !(n.diameter.is_finite() && n.diameter >= 0.0) {
                 return Err(MeshError::BadNode {
@@ -80,7 +87,10 @@ impl TetMesh {
                     });
                 }
                 if tet[..a].contains(&v) {
-                    return Err(MeshError::BadTet { tet: t, reason: format!("vertex {v} repeated") });
+                    return Err(MeshError::BadTet {
+                        tet: t,
+                        reason: format!("vertex {v} repeated"),
+                    });
                 }
             }
             let p = tet.map(|v| nodes[v as usize].x);
@@ -152,22 +162,36 @@ impl TetMesh {
 }
 
 fn io_err(f: &Path, e: std::io::Error) -> MeshError {
-    MeshError::Io { file: f.display().to_string(), source: e }
+    MeshError::Io {
+        file: f.display().to_string(),
+        source: e,
+    }
 }
 
 fn read_table(path: &Path, header: &[&str]) -> Result<Vec<(usize, Vec<String>)>, MeshError> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| io_err(path, e))?;
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
     let Some((_, h)) = lines.next() else {
-        return Err(MeshError::Parse { file, line: 1, reason: "empty file".into() });
+        return Err(MeshError::Parse {
+            file,
+            line: 1,
+            reason: "empty file".into(),
+        });
     };
     let got: Vec<&str> = h.split(',').map(str::trim).collect();
     if got != header {
         return Err(MeshError::Parse {
             file,
             line: 1,
-            reason: format!("header must be `{}`, found `{}`", header.join(","), h.trim()),
+            reason: format!(
+                "header must be `{}`, found `{}`",
+                header.join(","),
+                h.trim()
+            ),
         });
     }
     let mut rows = Vec::new();
@@ -185,7 +209,12 @@ fn read_table(path: &Path, header: &[&str]) -> Result<Vec<(usize, Vec<String>)>,
     Ok(rows)
 }
 
-fn parse<T: std::str::FromStr>(file: &Path, line: usize, col: &str, s: &str) -> Result<T, MeshError> {
+fn parse<T: std::str::FromStr>(
+    file: &Path,
+    line: usize,
+    col: &str,
+    s: &str,
+) -> Result<T, MeshError> {
     s.parse().map_err(|_| MeshError::Parse {
         file: file.display().to_string(),
         line,
@@ -203,10 +232,17 @@ fn read_nodes(path: &Path) -> Result<Vec<Node>, MeshError> {
             return Err(MeshError::Parse {
                 file: path.display().to_string(),
                 line: ln,
-                reason: format!("ids must be consecutive from 0: expected {}, found {id}", nodes.len()),
+                reason: format!(
+                    "ids must be consecutive from 0: expected {}, found {id}",
+                    nodes.len()
+                ),
             });
         }
-        let x = [parse(path, ln, "x", &r[1])?, parse(path, ln, "y", &r[2])?, parse(path, ln, "z", &r[3])?];
+        let x = [
+            parse(path, ln, "x", &r[1])?,
+            parse(path, ln, "y", &r[2])?,
+            parse(path, ln, "z", &r[3])?,
+        ];
         let diameter = parse(path, ln, "diameter", &r[4])?;
         let is_boundary = match r[5].as_str() {
             "1" | "true" => true,
@@ -219,7 +255,11 @@ fn read_nodes(path: &Path) -> Result<Vec<Node>, MeshError> {
                 });
             }
         };
-        nodes.push(Node { x, diameter, is_boundary });
+        nodes.push(Node {
+            x,
+            diameter,
+            is_boundary,
+        });
     }
     Ok(nodes)
 }

@@ -16,10 +16,18 @@ impl Elastic {
     /// Validating constructor: `e0 > 0`, `0 ≤ alpha ≤ 1`.
     pub fn new(e0: f64, alpha: f64) -> Result<Self, MaterialError> {
         if !(e0.is_finite() && e0 > 0.0) {
-            return Err(MaterialError::BadParameter { name: "E0", value: e0, reason: "must be finite and > 0" });
+            return Err(MaterialError::BadParameter {
+                name: "E0",
+                value: e0,
+                reason: "must be finite and > 0",
+            });
         }
         if !(alpha.is_finite() && (0.0..=1.0).contains(&alpha)) {
-            return Err(MaterialError::BadParameter { name: "alpha", value: alpha, reason: "must be in [0, 1]" });
+            return Err(MaterialError::BadParameter {
+                name: "alpha",
+                value: alpha,
+                reason: "must be in [0, 1]",
+            });
         }
         Ok(Self { e0, alpha })
     }
@@ -45,7 +53,11 @@ impl FacetLaw for Elastic {
     }
 
     fn update(&self, c: &(), e: &FacetStrain<f64>, h: &()) -> Update<()> {
-        Update { stress: self.stress(c, e, h), history: (), switched: false }
+        Update {
+            stress: self.stress(c, e, h),
+            history: (),
+            switched: false,
+        }
     }
 
     fn elastic_moduli(&self, _c: &()) -> [f64; 3] {

@@ -12,10 +12,42 @@
 //!
 //! Per-facet constants that depend only on geometry (for example the softening moduli regularized by
 //! the element length) are computed once by [`FacetLaw::prepare`] ("structure once, values many").
+//!
+//! Laws: [`Elastic`] (§3.1), [`TalkLaw`] (the talk's law, spec Law B, §3.3, with the continuity changes
+//! of §4) and [`Cusatis2011`] (spec Law A, §3.2, the literature reference). The effects a scene calls
+//! for are type parameters ([`effects`]); [`LawSpec`] picks a law and its effects by name at run time
+//! and dispatches into the monomorphised law ([`LawVisitor`]). [`point`] drives one facet along a
+//! strain path (the `ldpm material` command).
+//!
+//! **Path switch** (§4.3). Laws with branch flags ([`FacetLaw::flags`]) switch them only in
+//! [`FacetLaw::update`], which reports `switched`. Two ways to use it ([`PathSwitch`]):
+//! - option A (default, [`PathSwitch::CarryForward`]): commit the trial histories as they are; the
+//!   difference between `stress(e, committed)` (the converged stress) and `stress(e, trial)` is an
+//!   out-of-balance force that the first iteration of the next increment removes;
+//! - option B ([`PathSwitch::Resolve`]): if any facet switched, re-solve the same increment from the
+//!   same committed state with the new flags — the committed histories for the re-solve are
+//!   `with_flags_of(committed, trial)` per facet — and repeat until no facet switches (at most
+//!   [`PathSwitch::MAX_PASSES`] passes), then commit.
 
+pub mod boundary;
+pub mod cusatis2011;
+pub mod effective;
+pub mod effects;
 pub mod elastic;
+pub mod history;
+pub mod params;
+pub mod point;
+pub mod spec;
+pub mod talk;
+pub mod transition;
 
+pub use cusatis2011::Cusatis2011;
+pub use effects::{Effects, Off, On, Toggle};
 pub use elastic::Elastic;
+pub use history::{BranchFlags, TalkHistory};
+pub use params::{CusatisParams, ElasticParams, TalkOptions, TalkParams};
+pub use spec::{LawName, LawSpec, LawVisitor, MaterialSpec};
+pub use talk::TalkLaw;
 
 use crate::error::MaterialError;
 use crate::scalar::Scalar;
@@ -46,7 +78,9 @@ pub struct FacetGeom {
 /// What [`FacetLaw::update`] returns for a converged strain.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Update<H> {
-    /// Stress at the converged strain (f64).
+    /// Stress at the converged strain on the committed path: `stress(e, &history)`. It equals the
+    /// converged stress `stress(e, committed)` unless `switched`; the difference is the out-of-balance
+    /// of option A (spec §4.3).
     pub stress: [f64; 3],
     /// History to commit.
     pub history: H,
@@ -77,11 +111,49 @@ pub trait FacetLaw: Send + Sync + Debug {
 
     /// Traction for the given strain, at the committed history. Pure; generic over the scalar so
     /// that AD differentiates exactly this code.
-    fn stress<T: Scalar>(&self, c: &Self::Consts, e: &FacetStrain<T>, committed: &Self::History) -> [T; 3];
+    fn stress<T: Scalar>(
+        &self,
+        c: &Self::Consts,
+        e: &FacetStrain<T>,
+        committed: &Self::History,
+    ) -> [T; 3];
 
     /// Trial history at a converged strain, with the path switch applied.
-    fn update(&self, c: &Self::Consts, e: &FacetStrain<f64>, committed: &Self::History) -> Update<Self::History>;
+    fn update(
+        &self,
+        c: &Self::Consts,
+        e: &FacetStrain<f64>,
+        committed: &Self::History,
+    ) -> Update<Self::History>;
 
     /// Elastic moduli $(E_N, E_T, E_T)$ of the facet (used for stable time steps and scaling).
     fn elastic_moduli(&self, c: &Self::Consts) -> [f64; 3];
+
+    /// Branch flags of a history (which branches are on their limit path). Laws without path flags
+    /// return [`BranchFlags::NONE`].
+    fn flags(&self, _h: &Self::History) -> BranchFlags {
+        BranchFlags::NONE
+    }
+
+    /// Option B of the path switch (§4.3): the start-of-increment history `committed` carrying the
+    /// branch flags of `trial` (the result of [`FacetLaw::update`]), to re-solve the increment with.
+    fn with_flags_of(&self, committed: &Self::History, _trial: &Self::History) -> Self::History {
+        *committed
+    }
+}
+
+/// How a solver uses the path switch of [`FacetLaw::update`] (spec §4.3; see the module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PathSwitch {
+    /// Option A: commit the switched histories and carry the out-of-balance into the next increment.
+    #[default]
+    CarryForward,
+    /// Option B: re-solve the increment with the new flags until no flag changes.
+    Resolve,
+}
+
+impl PathSwitch {
+    /// Passes of option B before committing anyway (spec §4.3: at most 3).
+    pub const MAX_PASSES: usize = 3;
 }

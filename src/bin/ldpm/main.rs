@@ -4,7 +4,11 @@
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "ldpm", version, about = "Lattice Discrete Particle Model: static and explicit solvers")]
+#[command(
+    name = "ldpm",
+    version,
+    about = "Lattice Discrete Particle Model: static and explicit solvers"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

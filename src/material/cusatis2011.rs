@@ -1,0 +1,311 @@
+//! Cusatis et al. 2011 (spec Law A, §3.2), as implemented in Project Chrono and jax-ldpm: the literature
+//! reference law, with its own incremental unloading rules and no transition curve or path flags
+//! (those are the talk's changes, in [`TalkLaw`](super::TalkLaw)).
+//!
+//! Effects as in [`effects`](super::effects): `Cusatis2011<Fracture, Compression, Friction>`.
+//!
+//! **Tension and shear**, $\epsilon_N>0$ (`fracture`): boundary $\sigma_0(\omega)$ (the parabola of
+//! [`parabola_sigma0`]), $l_t$ given, $H_t=2E_0/(l_t/l_e-1)$, $H_s=r_sE_0$,
+//! $H_0(\omega)=H_s/\alpha+(H_t-H_s/\alpha)(2\omega/\pi)^{n_t}$,
+//! $\sigma_{bt}=\sigma_0\exp(-H_0\langle\epsilon_{max}-\epsilon_0\rangle/\sigma_0)$ with
+//! $\epsilon_{max}=\sqrt{\epsilon_{N,max}^2+\alpha\epsilon_{T,max}^2}$ including the current strain,
+//! $\sigma_{bt}=0$ if $\epsilon<k_t(\epsilon_{max}-\sigma_{bt}/E_0)$, and
+//! $\sigma=\min(\max(\sigma^c+E_0(\epsilon-\epsilon^c),0),\sigma_{bt})$ from the last converged tension state;
+//! radial recovery. Snap-back guard: $l_e\ge\chi l_t$ ⇒ $H_t=2E_0/(1/\chi-1)$,
+//! $\sigma_t\leftarrow\sigma_t\sqrt{\chi l_t/l_e}$ (the tension boundary scales with $\sigma_t$; the compressive
+//! shear strength keeps $\sigma_s$).
+//!
+//! **Compression**, $\epsilon_N\le0$. Normal (`compression`): $\epsilon_D=\epsilon_N-\epsilon_V$,
+//! $\epsilon_{DV}=\epsilon_V+\beta\epsilon_D$, $\epsilon_{c0}=\sigma_{c0}/E_0$, $\epsilon_{c1}=\kappa_{c0}\epsilon_{c0}$,
+//! $\epsilon_{V0}=\kappa_{c3}\epsilon_{c0}$, $r_{DV}=-|\epsilon_D|/(\epsilon_V-\epsilon_{V0})$ ($\epsilon_V\le0$) or
+//! $|\epsilon_D|/\epsilon_{V0}$, $H_c=(H_{c0}-H_{c1})/(1+\kappa_{c2}\langle r_{DV}-\kappa_{c1}\rangle)+H_{c1}$,
+//! $\sigma_{bc}$ piecewise (plateau, linear hardening, exponential beyond $\epsilon_{c1}$), unloading modulus
+//! $E_0$ or $E_d$, $\sigma_N=\min(\max(\sigma_N^c+E_{Nc}(\epsilon_N-\epsilon_N^c),-\sigma_{bc}),0)$. Shear
+//! (`fracture`): elastic predictor $\sigma^{tr}_{M,L}=\sigma^c_{M,L}+\alpha E_0(\epsilon_{M,L}-\epsilon^c_{M,L})$ and
+//! radial return to $\sigma_{bs}$: with `friction`
+//! $\sigma_{bs}=\sigma_s+(\mu_0-\mu_\infty)\sigma_{N0}-\mu_\infty\sigma_N-(\mu_0-\mu_\infty)\sigma_{N0}e^{\sigma_N/\sigma_{N0}}$,
+//! without it $\sigma_{bs}=\sigma_s$ (μ = 0). The cohesive damage of the compressive shear that jax-ldpm
+//! adds for $r_s>0$ and the deletion of facets with $\epsilon_V>0.2$ are not implemented.
+//!
+//! History: the tension state (maxima, last converged effective strain and stress), updated at
+//! tension commits; the compressive normal state, updated at compression commits; the shear stress and
+//! strain, updated at every commit. The law is Lipschitz on each side of $\epsilon_N=0$ (with $k_t=0$),
+//! but the two sides use different histories, so it can jump across $\epsilon_N=0$ — one of the
+//! discontinuities the talk's law removes.
+
+use super::boundary::parabola_sigma0;
+use super::effective::{Effective, abs_re, elastic_stress, exp_capped, reg_pow, safe_sqrt};
+use super::effects::{On, Toggle};
+use super::params::CusatisParams;
+use super::talk::SNAP_BACK_CHI;
+use super::{FacetGeom, FacetLaw, FacetStrain, Update};
+use crate::error::MaterialError;
+use crate::scalar::{Scalar, lift, max_re, min_re, re, zero};
+use std::f64::consts::FRAC_2_PI;
+use std::marker::PhantomData;
+
+/// Cusatis et al. 2011 with effects `Fr` (fracture), `Co` (compression), `Fc` (friction).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cusatis2011<Fr: Toggle = On, Co: Toggle = On, Fc: Toggle = On> {
+    params: CusatisParams,
+    alpha: f64,
+    sqrt_alpha: f64,
+    _fx: PhantomData<(Fr, Co, Fc)>,
+}
+
+/// Per-facet constants of Law A.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CusatisConsts {
+    pub length: f64,
+    /// Tensile strength after the snap-back guard.
+    pub sigma_t: f64,
+    /// Tensile softening modulus $H_t$.
+    pub h_t: f64,
+    /// Whether the snap-back guard is active.
+    pub brittle: bool,
+}
+
+/// Tension state of Law A.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TensionA {
+    pub eps_n_max: f64,
+    pub eps_t_max: f64,
+    /// Last converged effective strain on the tension side.
+    pub eps: f64,
+    /// Last converged effective stress on the tension side.
+    pub sig: f64,
+    /// Last converged shear stresses $\sigma_M,\sigma_L$.
+    pub sig_ml: [f64; 2],
+    /// Last converged shear strains $\epsilon_M,\epsilon_L$.
+    pub eps_ml: [f64; 2],
+}
+
+/// Compressive normal state of Law A.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CompressionA {
+    pub eps_n: f64,
+    pub sig_n: f64,
+}
+
+/// History of Law A.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CusatisHistory<Fr: Toggle, Co: Toggle> {
+    pub fracture: Fr::Slot<TensionA>,
+    pub compression: Co::Slot<CompressionA>,
+}
+
+impl<Fr: Toggle, Co: Toggle, Fc: Toggle> Cusatis2011<Fr, Co, Fc> {
+    /// Validating constructor.
+    pub fn new(params: CusatisParams) -> Result<Self, MaterialError> {
+        params.validate()?;
+        Ok(Self {
+            params,
+            alpha: params.alpha,
+            sqrt_alpha: params.alpha.sqrt(),
+            _fx: PhantomData,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &CusatisParams {
+        &self.params
+    }
+
+    /// Effective tension stress.
+    #[inline]
+    fn tension<T: Scalar>(&self, c: &CusatisConsts, k: &Effective<T>, en: T, t: &TensionA) -> T {
+        let p = &self.params;
+        let e0 = p.e0;
+        let s0 = parabola_sigma0(c.sigma_t, p.sigma_s_over_sigma_t, self.alpha, k.sin, k.cos2);
+        let eps0 = s0 / e0;
+        let hs_a = p.r_s * e0 / self.alpha;
+        let w = k.omega * FRAC_2_PI;
+        let pw = if re(w) >= 1.0 {
+            lift(1.0)
+        } else {
+            reg_pow(w, p.n_t)
+        };
+        let h0 = pw * (c.h_t - hs_a) + hs_a;
+        let nmax = max_re(lift::<T>(t.eps_n_max), en);
+        let tmax = max_re(lift::<T>(t.eps_t_max), k.et);
+        let emax = safe_sqrt(nmax * nmax + tmax * tmax * self.alpha);
+        let over = max_re(emax - eps0, zero());
+        let mut sbt = s0 * exp_capped(-h0 * over / s0);
+        if p.k_t > 0.0 && re(k.eps) < p.k_t * re(emax - sbt / e0) {
+            sbt = zero();
+        }
+        let trial = max_re(lift::<T>(t.sig) + (k.eps - t.eps) * e0, zero());
+        min_re(trial, sbt)
+    }
+
+    /// Compressive normal stress (negative).
+    #[inline]
+    fn compression<T: Scalar>(&self, e: &FacetStrain<T>, cs: &CompressionA) -> T {
+        let p = &self.params;
+        let e0 = p.e0;
+        let ed = e.n - e.v;
+        let edv = e.v + ed * p.beta;
+        let ec0 = p.sigma_c0 / e0;
+        let ec1 = p.kappa_c0 * ec0;
+        let ev0 = p.kappa_c3 * ec0;
+        let ad = abs_re(ed);
+        let r_dv = if re(e.v) <= 0.0 {
+            -ad / (e.v - ev0)
+        } else {
+            ad / ev0
+        };
+        let (hc0, hc1) = (p.h_c0_over_e0 * e0, p.h_c1_over_e0 * e0);
+        let hc = (max_re(r_dv - p.kappa_c1, zero()) * p.kappa_c2 + 1.0).recip() * (hc0 - hc1) + hc1;
+        let sc1 = hc * (ec1 - ec0) + p.sigma_c0;
+        let m = -edv;
+        let sbc = if re(m) <= 0.0 {
+            lift(p.sigma_c0)
+        } else if re(m) <= ec1 {
+            max_re(m - ec0, zero()) * hc + p.sigma_c0
+        } else {
+            sc1 * exp_capped((m - ec1) * hc / sc1)
+        };
+        let enc = if -cs.sig_n < p.sigma_c0 {
+            e0
+        } else {
+            p.e_d_over_e0 * e0
+        };
+        let trial = lift::<T>(cs.sig_n) + (e.n - cs.eps_n) * enc;
+        min_re(max_re(trial, -sbc), zero())
+    }
+
+    /// Compressive shear stresses by radial return.
+    #[inline]
+    fn shear<T: Scalar>(&self, e: &FacetStrain<T>, sn: T, t: &TensionA) -> [T; 2] {
+        let p = &self.params;
+        let et = self.alpha * p.e0;
+        let tm = lift::<T>(t.sig_ml[0]) + (e.m - t.eps_ml[0]) * et;
+        let tl = lift::<T>(t.sig_ml[1]) + (e.l - t.eps_ml[1]) * et;
+        let ttr = safe_sqrt(tm * tm + tl * tl);
+        let ss = p.sigma_s();
+        let sbs = if Fc::ON {
+            let d = (p.mu_0 - p.mu_inf) * p.sigma_n0;
+            -sn * p.mu_inf - exp_capped(sn / p.sigma_n0) * d + (ss + d)
+        } else {
+            lift(ss)
+        };
+        if re(ttr) > re(sbs) {
+            let f = sbs / ttr;
+            [tm * f, tl * f]
+        } else {
+            [tm, tl]
+        }
+    }
+}
+
+impl<Fr: Toggle, Co: Toggle, Fc: Toggle> FacetLaw for Cusatis2011<Fr, Co, Fc> {
+    type Consts = CusatisConsts;
+    type History = CusatisHistory<Fr, Co>;
+    const USES_VOLUMETRIC: bool = Co::ON;
+
+    fn name(&self) -> &'static str {
+        "cusatis2011"
+    }
+
+    fn prepare(&self, geom: &FacetGeom) -> Result<CusatisConsts, MaterialError> {
+        let le = geom.length;
+        if !(le.is_finite() && le > 0.0) {
+            return Err(MaterialError::BadParameter {
+                name: "length",
+                value: le,
+                reason: "must be finite and > 0",
+            });
+        }
+        let p = &self.params;
+        let e0 = p.e0;
+        Ok(if le >= SNAP_BACK_CHI * p.l_t {
+            CusatisConsts {
+                length: le,
+                sigma_t: p.sigma_t * (SNAP_BACK_CHI * p.l_t / le).sqrt(),
+                h_t: 2.0 * e0 / (1.0 / SNAP_BACK_CHI - 1.0),
+                brittle: true,
+            }
+        } else {
+            CusatisConsts {
+                length: le,
+                sigma_t: p.sigma_t,
+                h_t: 2.0 * e0 / (p.l_t / le - 1.0),
+                brittle: false,
+            }
+        })
+    }
+
+    #[inline]
+    fn stress<T: Scalar>(
+        &self,
+        c: &CusatisConsts,
+        e: &FacetStrain<T>,
+        h: &Self::History,
+    ) -> [T; 3] {
+        let e0 = self.params.e0;
+        let et = self.alpha * e0;
+        if re(e.n) > 0.0 {
+            if !Fr::ON {
+                return elastic_stress(e, e0, et);
+            }
+            let Some(k) = Effective::new(e, self.alpha, self.sqrt_alpha) else {
+                return elastic_stress(e, e0, et);
+            };
+            let y = self.tension(c, &k, e.n, &Fr::get(&h.fracture));
+            let r = y / k.eps;
+            let ra = r * self.alpha;
+            [e.n * r, e.m * ra, e.l * ra]
+        } else {
+            let sn = if Co::ON {
+                self.compression(e, &Co::get(&h.compression))
+            } else {
+                e.n * e0
+            };
+            let [sm, sl] = if Fr::ON {
+                self.shear(e, sn, &Fr::get(&h.fracture))
+            } else {
+                [e.m * et, e.l * et]
+            };
+            [sn, sm, sl]
+        }
+    }
+
+    fn update(
+        &self,
+        c: &CusatisConsts,
+        e: &FacetStrain<f64>,
+        h: &Self::History,
+    ) -> Update<Self::History> {
+        let s = self.stress(c, e, h);
+        let mut t: TensionA = Fr::get(&h.fracture);
+        let mut cs: CompressionA = Co::get(&h.compression);
+        let et = (e.m * e.m + e.l * e.l).sqrt();
+        if e.n > 0.0 {
+            t.eps_n_max = t.eps_n_max.max(e.n);
+            t.eps = (e.n * e.n + self.alpha * et * et).sqrt();
+            t.sig = (s[0] * s[0] + (s[1] * s[1] + s[2] * s[2]) / self.alpha).sqrt();
+        } else {
+            cs = CompressionA {
+                eps_n: e.n,
+                sig_n: s[0],
+            };
+        }
+        t.eps_t_max = t.eps_t_max.max(et);
+        t.sig_ml = [s[1], s[2]];
+        t.eps_ml = [e.m, e.l];
+        let history = CusatisHistory {
+            fracture: Fr::put(t),
+            compression: Co::put(cs),
+        };
+        Update {
+            stress: s,
+            history,
+            switched: false,
+        }
+    }
+
+    fn elastic_moduli(&self, _c: &CusatisConsts) -> [f64; 3] {
+        let e0 = self.params.e0;
+        [e0, self.alpha * e0, self.alpha * e0]
+    }
+}
