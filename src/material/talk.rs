@@ -49,7 +49,7 @@ use super::effective::{Effective, elastic_stress};
 use super::effects::{On, Toggle};
 use super::history::{BranchFlags, CompressionNormal, TalkHistory, TensionShear};
 use super::params::{TalkOptions, TalkParams};
-use super::transition::{Anchor, Branch, ExpCurve, Path, commit};
+use super::transition::{Anchor, Branch, ExpCurve, Path, Segment, commit};
 use super::{FacetGeom, FacetLaw, FacetStrain, Update};
 use crate::error::MaterialError;
 use crate::scalar::{Scalar, lift, max_re, re, zero};
@@ -127,6 +127,40 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
     pub fn sigma0(&self, c: &TalkConsts, omega: f64) -> f64 {
         let (s, co) = omega.sin_cos();
         c.ellipse.sigma0(s, co * co)
+    }
+
+    /// The segment each active, simulated branch is on at strain `e` (diagnostics and tests):
+    /// `[tension, compressive normal, compressive shear]`, `None` where the branch is inactive at this
+    /// strain or its effect is off.
+    pub fn segments(
+        &self,
+        c: &TalkConsts,
+        e: &FacetStrain<f64>,
+        h: &TalkHistory<Fr, Co>,
+    ) -> [Option<Segment>; 3] {
+        let Some(k) = Effective::new(e, self.alpha, self.sqrt_alpha) else {
+            return [None; 3];
+        };
+        if e.n >= 0.0 {
+            [
+                Fr::ON.then(|| {
+                    self.tension_branch(c, &k, &h.tension_shear())
+                        .segment(k.eps)
+                }),
+                None,
+                None,
+            ]
+        } else {
+            [
+                None,
+                Co::ON.then(|| {
+                    self.compression_branch(e, &h.compression_normal())
+                        .segment(-e.n)
+                }),
+                (Fr::ON && k.et > SHEAR_TINY)
+                    .then(|| self.shear_branch(c, &k, &h.tension_shear()).segment(k.et)),
+            ]
+        }
     }
 
     /// Tension–shear branch in effective quantities.

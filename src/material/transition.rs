@@ -322,7 +322,34 @@ impl<T: Scalar> Branch<T> {
     }
 }
 
+/// Which part of a branch a strain falls on (diagnostics).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Segment {
+    /// Unloading–reloading line (including its zero-stress clamp), before the transition.
+    Line,
+    /// Inside the transition curve $x_s<x<x_{int}$.
+    Blend,
+    /// Beyond the intersection on the unloading–reloading path (tangent line).
+    Tangent,
+    /// On the limit path.
+    Limit,
+}
+
 impl Branch<f64> {
+    /// The segment of the branch at strain magnitude `x`.
+    pub fn segment(&self, x: f64) -> Segment {
+        if self.anchor.path == Path::Limit {
+            return Segment::Limit;
+        }
+        let ur = self.lim.with_floor(self.ur_floor);
+        match transition(&self.anchor, self.e, &ur, self.beta) {
+            None => Segment::Line,
+            Some(tr) if x <= tr.x_start => Segment::Line,
+            Some(tr) if x < tr.x_int => Segment::Blend,
+            Some(_) => Segment::Tangent,
+        }
+    }
+
     /// The path switch at a converged strain magnitude `x` (rules of the module docs).
     pub fn commit(&self, x: f64) -> Committed {
         let switch_at = match self.anchor.path {
