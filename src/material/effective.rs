@@ -7,8 +7,8 @@
 //! $\epsilon_T$ is needed for these two).
 //!
 //! Safeguards (§3.5), all decided on real parts so every scalar type takes the same branch:
-//! - [`safe_sqrt`] returns an exact zero (value and derivatives) at $x\le0$: $\partial\sqrt x/\partial x$ is
-//!   infinite at 0, and $\epsilon_T=0$ is an ordinary state (pure tension).
+//! - [`safe_sqrt`] returns an exact zero (value and derivatives) at $x\le$ [`SQRT_FLOOR`]:
+//!   $\partial\sqrt x/\partial x$ is infinite at 0, and $\epsilon_T=0$ is an ordinary state (pure tension).
 //! - [`angle`] computes $\omega$ with `atan` of a ratio bounded by 1, never `atan2`: num-dual's `atan2`
 //!   differentiates $y/x$, which is infinite at $\epsilon_T=0$.
 //! - [`reg_pow`] replaces $x^n$ ($n<1$, infinite slope at 0) by its chord below [`POW_LINEAR_BELOW`]:
@@ -33,10 +33,15 @@ pub const EXP_ARG_MAX: f64 = 500.0;
 /// For $\omega=\tfrac\pi2x$ this is $\omega<0.9°$.
 pub const POW_LINEAR_BELOW: f64 = 0.01;
 
-/// $\sqrt{x}$ for $x>0$, exact zero otherwise (value and derivatives).
+/// Below this, [`safe_sqrt`] returns zero: the dual derivative of $\sqrt x$ is computed with $1/x$,
+/// which overflows for subnormal $x$. ($\sqrt{10^{-290}}=10^{-145}$: any stress it scales is far below
+/// round-off.)
+pub const SQRT_FLOOR: f64 = 1e-290;
+
+/// $\sqrt{x}$ for $x>$ [`SQRT_FLOOR`], exact zero otherwise (value and derivatives).
 #[inline(always)]
 pub fn safe_sqrt<T: Scalar>(x: T) -> T {
-    if re(x) > 0.0 { x.sqrt() } else { zero() }
+    if re(x) > SQRT_FLOOR { x.sqrt() } else { zero() }
 }
 
 /// $|x|$ decided on the real part.
