@@ -74,15 +74,19 @@ fn cli_reproduces_the_fracture_energy() {
     // σt ← σt √(0.99 l_t / l_e), K_t = 2E/(1/0.99 − 1))
     let d = dir("energy");
     for (set, le, e0, st, gt, with_v) in [
-        ("three_point_bending", 5.0, 57180.0, 2.62, 0.0272, false),
+        (
+            "three_point_bending",
+            5.0_f64,
+            57180.0_f64,
+            2.62_f64,
+            0.0272_f64,
+            false,
+        ),
         ("biaxial", 20.0, 46260.0, 2.89, 0.001, true),
     ] {
         let lt = 2.0 * e0 * gt / (st * st);
         let (st_eff, kt) = if le >= 0.99 * lt {
-            (
-                st * (0.99 * lt / le as f64).sqrt(),
-                2.0 * e0 / (1.0 / 0.99 - 1.0),
-            )
+            (st * (0.99 * lt / le).sqrt(), 2.0 * e0 / (1.0 / 0.99 - 1.0))
         } else {
             (st, 2.0 * e0 / (lt / le - 1.0))
         };

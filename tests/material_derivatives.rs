@@ -233,7 +233,7 @@ fn talk_ad_tangent_equals_finite_differences_in_every_segment() {
     }
     println!("AD vs FD, worst relative difference {worst:.2e}; samples per (branch, segment):");
     let names = ["tension", "compression", "shear"];
-    for b in 0..3 {
+    for (b, name) in names.iter().enumerate() {
         for s in [
             Segment::Line,
             Segment::Blend,
@@ -241,8 +241,8 @@ fn talk_ad_tangent_equals_finite_differences_in_every_segment() {
             Segment::Limit,
         ] {
             let n = counts.get(&(b, s)).copied().unwrap_or(0);
-            println!("  {:<12} {s:?}: {n}", names[b]);
-            assert!(n >= 10, "too few samples of {} {s:?}: {n}", names[b]);
+            println!("  {name:<12} {s:?}: {n}");
+            assert!(n >= 10, "too few samples of {name} {s:?}: {n}");
         }
     }
 }
