@@ -5,18 +5,21 @@
 //! Each iteration evaluates `stress` on 1024 prepared states — random reachable histories (20
 //! committed increments per leg of a random path) and random strains spanning the elastic range,
 //! transition zones, softening and compressive yield — so the figure averages over branches. The
-//! throughput column (items/s) is evaluations per second.
+//! throughput line (item/s) is evaluations per second. Laws are picked by name through `LawSpec` and
+//! run monomorphised, exactly as a scene would run them.
 //!
 //! Run: `cargo bench --bench facet_law`.
 
+use divan::Bencher;
 use divan::counter::ItemsCount;
 use ldpm::material::{
-    Cusatis2011, CusatisParams, Elastic, FacetGeom, FacetLaw, FacetStrain, Off, On, TalkLaw,
-    TalkOptions, TalkParams, Toggle,
+    CusatisParams, Effects, Elastic, FacetGeom, FacetLaw, FacetStrain, LawSpec, LawVisitor,
+    TalkOptions, TalkParams,
 };
 use num_dual::{Derivative, DualSVec64};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::fmt;
 
 const N: usize = 1024;
 
@@ -24,30 +27,29 @@ fn main() {
     divan::main();
 }
 
-trait Make: FacetLaw + Sized + 'static {
-    fn make() -> Self;
-}
+/// A law and effect combination, named `law:effects`.
+#[derive(Clone, Copy)]
+struct Case(LawSpec);
 
-impl<Fr: Toggle, Co: Toggle, Fc: Toggle> Make for TalkLaw<Fr, Co, Fc> {
-    fn make() -> Self {
-        TalkLaw::new(
-            TalkParams::builtin("three_point_bending").unwrap(),
-            TalkOptions::default(),
-        )
-        .unwrap()
+impl fmt::Display for Case {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}", self.0.name().as_str(), self.0.effects())
     }
 }
 
-impl<Fr: Toggle, Co: Toggle, Fc: Toggle> Make for Cusatis2011<Fr, Co, Fc> {
-    fn make() -> Self {
-        Cusatis2011::new(CusatisParams::builtin("chrono_benchmark").unwrap()).unwrap()
+fn cases() -> Vec<Case> {
+    let tp = TalkParams::builtin("three_point_bending").unwrap();
+    let cp = CusatisParams::builtin("chrono_benchmark").unwrap();
+    let mut v = vec![Case(LawSpec::Elastic(
+        Elastic::new(tp.e0, tp.alpha).unwrap(),
+    ))];
+    for fx in Effects::all_combinations() {
+        v.push(Case(LawSpec::talk(tp, fx, TalkOptions::default()).unwrap()));
     }
-}
-
-impl Make for Elastic {
-    fn make() -> Self {
-        Elastic::new(57180.0, 0.25).unwrap()
+    for fx in Effects::all_combinations() {
+        v.push(Case(LawSpec::cusatis2011(cp, fx).unwrap()));
     }
+    v
 }
 
 fn comp(rng: &mut ChaCha8Rng) -> f64 {
@@ -64,15 +66,8 @@ fn strain(rng: &mut ChaCha8Rng) -> FacetStrain<f64> {
     }
 }
 
-struct States<L: FacetLaw> {
-    law: L,
-    consts: L::Consts,
-    strains: Vec<FacetStrain<f64>>,
-    hist: Vec<L::History>,
-}
-
-fn states<L: Make>() -> States<L> {
-    let law = L::make();
+/// Prepared states: per-facet constants, strains and committed histories.
+fn states<L: FacetLaw>(law: &L) -> (L::Consts, Vec<FacetStrain<f64>>, Vec<L::History>) {
     let consts = law
         .prepare(&FacetGeom {
             length: 6.0,
@@ -93,21 +88,24 @@ fn states<L: Make>() -> States<L> {
                     n: prev.n + t * (p.n - prev.n),
                     m: prev.m + t * (p.m - prev.m),
                     l: prev.l + t * (p.l - prev.l),
-                    v: prev.v + t * (p.v - prev.v),
+                    v: if L::USES_VOLUMETRIC {
+                        prev.v + t * (p.v - prev.v)
+                    } else {
+                        0.0
+                    },
                 };
                 h = law.update(&consts, &e, &h).history;
             }
             prev = p;
         }
-        strains.push(strain(&mut rng));
+        let mut e = strain(&mut rng);
+        if !L::USES_VOLUMETRIC {
+            e.v = 0.0;
+        }
+        strains.push(e);
         hist.push(h);
     }
-    States {
-        law,
-        consts,
-        strains,
-        hist,
-    }
+    (consts, strains, hist)
 }
 
 /// A strain component as a dual over `D` inputs with a dense random gradient (as a B-matrix row).
@@ -116,78 +114,61 @@ fn seed<const D: usize>(x: f64, rng: &mut ChaCha8Rng) -> DualSVec64<D> {
     DualSVec64::new(x, Derivative::some(g))
 }
 
-fn dual_strains<const D: usize>(s: &[FacetStrain<f64>]) -> Vec<FacetStrain<DualSVec64<D>>> {
-    let mut rng = ChaCha8Rng::seed_from_u64(11);
-    s.iter()
-        .map(|e| FacetStrain {
-            n: seed(e.n, &mut rng),
-            m: seed(e.m, &mut rng),
-            l: seed(e.l, &mut rng),
-            v: seed(e.v, &mut rng),
-        })
-        .collect()
+struct RunF64<'a, 'b>(Bencher<'a, 'b>);
+
+impl LawVisitor for RunF64<'_, '_> {
+    type Output = ();
+    fn visit<L: FacetLaw + 'static>(self, law: L) {
+        let (c, strains, hist) = states(&law);
+        self.0.counter(ItemsCount::new(N)).bench_local(|| {
+            let mut acc = 0.0;
+            for (e, h) in strains.iter().zip(&hist) {
+                let y = law.stress(&c, divan::black_box(e), h);
+                acc += y[0] + y[1] + y[2];
+            }
+            acc
+        });
+    }
 }
 
-fn run_f64<L: Make>(b: divan::Bencher) {
-    let s = states::<L>();
-    b.counter(ItemsCount::new(N)).bench_local(|| {
-        let mut acc = 0.0;
-        for (e, h) in s.strains.iter().zip(&s.hist) {
-            let y = s.law.stress(&s.consts, divan::black_box(e), h);
-            acc += y[0] + y[1] + y[2];
-        }
-        acc
-    });
+struct RunDual<'a, 'b, const D: usize>(Bencher<'a, 'b>);
+
+impl<const D: usize> LawVisitor for RunDual<'_, '_, D> {
+    type Output = ();
+    fn visit<L: FacetLaw + 'static>(self, law: L) {
+        let (c, strains, hist) = states(&law);
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let duals: Vec<FacetStrain<DualSVec64<D>>> = strains
+            .iter()
+            .map(|e| FacetStrain {
+                n: seed(e.n, &mut rng),
+                m: seed(e.m, &mut rng),
+                l: seed(e.l, &mut rng),
+                v: seed(e.v, &mut rng),
+            })
+            .collect();
+        self.0.counter(ItemsCount::new(N)).bench_local(|| {
+            let mut acc = DualSVec64::<D>::from_re(0.0);
+            for (e, h) in duals.iter().zip(&hist) {
+                let y = law.stress(&c, divan::black_box(e), h);
+                acc += y[0] + y[1] + y[2];
+            }
+            acc
+        });
+    }
 }
 
-fn run_dual<L: Make, const D: usize>(b: divan::Bencher) {
-    let s = states::<L>();
-    let strains = dual_strains::<D>(&s.strains);
-    b.counter(ItemsCount::new(N)).bench_local(|| {
-        let mut acc = DualSVec64::<D>::from_re(0.0);
-        for (e, h) in strains.iter().zip(&s.hist) {
-            let y = s.law.stress(&s.consts, divan::black_box(e), h);
-            acc += y[0] + y[1] + y[2];
-        }
-        acc
-    });
+#[divan::bench(args = cases(), max_time = 1)]
+fn stress_f64(b: Bencher, case: &Case) {
+    case.0.visit(RunF64(b)).unwrap();
 }
 
-fn run_dual3<L: Make>(b: divan::Bencher) {
-    run_dual::<L, 3>(b);
+#[divan::bench(args = cases(), max_time = 1)]
+fn stress_dual3(b: Bencher, case: &Case) {
+    case.0.visit(RunDual::<3>(b)).unwrap();
 }
 
-fn run_dual12<L: Make>(b: divan::Bencher) {
-    run_dual::<L, 12>(b);
+#[divan::bench(args = cases(), max_time = 1)]
+fn stress_dual12(b: Bencher, case: &Case) {
+    case.0.visit(RunDual::<12>(b)).unwrap();
 }
-
-/// One benchmark per law and effect combination (type parameters: fracture, compression, friction).
-macro_rules! law_bench {
-    ($name:ident, $run:ident) => {
-        #[divan::bench(
-                    types = [
-                        Elastic,
-                        TalkLaw<Off, Off, Off>,
-                        TalkLaw<On, Off, Off>,
-                        TalkLaw<Off, On, Off>,
-                        TalkLaw<On, On, Off>,
-                        TalkLaw<On, Off, On>,
-                        TalkLaw<On, On, On>,
-                        Cusatis2011<Off, Off, Off>,
-                        Cusatis2011<On, Off, Off>,
-                        Cusatis2011<Off, On, Off>,
-                        Cusatis2011<On, On, Off>,
-                        Cusatis2011<On, Off, On>,
-                        Cusatis2011<On, On, On>
-                    ],
-                    max_time = 1
-                )]
-        fn $name<L: Make>(b: divan::Bencher) {
-            $run::<L>(b);
-        }
-    };
-}
-
-law_bench!(stress_f64, run_f64);
-law_bench!(stress_dual3, run_dual3);
-law_bench!(stress_dual12, run_dual12);

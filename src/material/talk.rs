@@ -360,13 +360,16 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> FacetLaw for TalkLaw<Fr, Co, Fc> {
     #[inline]
     fn stress<T: Scalar>(&self, c: &TalkConsts, e: &FacetStrain<T>, h: &Self::History) -> [T; 3] {
         let et_mod = self.alpha * self.e;
-        let Some(k) = Effective::new(e, self.alpha, self.sqrt_alpha) else {
+        if !Fr::ON && !Co::ON {
             return elastic_stress(e, self.e, et_mod);
-        };
+        }
         if re(e.n) >= 0.0 {
             if !Fr::ON {
                 return elastic_stress(e, self.e, et_mod);
             }
+            let Some(k) = Effective::new(e, self.alpha, self.sqrt_alpha) else {
+                return elastic_stress(e, self.e, et_mod);
+            };
             let y = self.tension_branch(c, &k, &h.tension_shear()).value(k.eps);
             let r = y / k.eps;
             let ra = r * self.alpha;
@@ -380,7 +383,10 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> FacetLaw for TalkLaw<Fr, Co, Fc> {
                 e.n * self.e
             };
             let [sm, sl] = if Fr::ON {
-                self.compressive_shear(c, &k, e, &h.tension_shear())
+                match Effective::new(e, self.alpha, self.sqrt_alpha) {
+                    Some(k) => self.compressive_shear(c, &k, e, &h.tension_shear()),
+                    None => [e.m * et_mod, e.l * et_mod],
+                }
             } else {
                 [e.m * et_mod, e.l * et_mod]
             };

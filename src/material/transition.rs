@@ -172,10 +172,18 @@ pub fn transition<T: Scalar>(
         None => {
             let c = curve.real();
             let (g_a, gp_a) = g_real(lx, ly, lx, e, c);
-            let start = if g_a <= 0.0 && gp_a > 0.0 {
-                lx
-            } else {
-                lx - ly / e
+            // usual starts: the anchor itself (unloaded from the limit curve: the root is there) or
+            // the onset x0 of the curve (virgin line through the origin: E x0 = y0 exactly)
+            let (g_0, gp_0) = g_real(c.2, ly, lx, e, c);
+            // any point with g ≤ 0 < g' lies left of the first root of the concave g: take the
+            // largest such candidate, else the zero of the line (where g = −y_b < 0)
+            let ok_a = g_a <= 0.0 && gp_a > 0.0;
+            let ok_0 = g_0 <= 0.0 && gp_0 > 0.0;
+            let start = match (ok_a, ok_0) {
+                (true, true) => lx.max(c.2),
+                (true, false) => lx,
+                (false, true) => c.2,
+                (false, false) => lx - ly / e,
             };
             let xr = newton_real(start, ly, lx, e, c)?;
             let (x_int, y_int) = ift_step(xr, e, &line, curve);
