@@ -81,7 +81,7 @@ pub fn angle<T: Scalar>(y: T, x: T) -> T {
     }
 }
 
-/// Regularized power $x^n$ for $x\in[0,1]$, $n>0$: exactly $x^n$ for $x\ge x_0$ = [`POW_LINEAR_BELOW`],
+/// Regularized power $x^n$ for $0\le x\le1$, $n>0$: exactly $x^n$ for $x\ge x_0$ = [`POW_LINEAR_BELOW`],
 /// the chord $x\,x_0^{\,n-1}$ below (continuous at $x_0$, zero at 0). For $n\ge1$ the power itself has a
 /// bounded slope, and it is used unchanged.
 #[inline]

@@ -1,7 +1,7 @@
 //! The talk's facet law (spec Law B, §3.3) with the material-response-continuity changes of §4.
 //!
 //! Effects ([`effects`](super::effects)) are the type parameters `TalkLaw<Fracture, Compression,
-//! Friction>`, each [`On`] or [`Off`].
+//! Friction>`, each [`On`] or [`Off`](super::Off).
 //!
 //! **Elastic boundary** $\sigma_0(\omega)$: the talk's ellipse ([`Ellipse`]). Element modulus $E=E_0$
 //! (aggregate and matrix share one modulus, §3.3).

@@ -30,6 +30,12 @@
 //! overshoot above $y_{int}$ by about $0.26\,\beta\,y_{int}$ when the softening is steep (snap-back guard,
 //! $|E_{int}|\approx200E$), where the proposal's width would overshoot by several times $y_{int}$.
 //! $\beta=0$ recovers the kinked law. The clamp of the line at zero stress is kept as a kink (Lipschitz).
+//! The blend is symmetric about the kink it removes: a facet that unloads from the limit curve starts
+//! on the transition curve too, slightly above its elastic unloading line over the first
+//! $\beta y_{int}/(E_{ur}+|E_{int}|)$ of strain. Unloading through it gives back the area between the
+//! blend and the line — a fraction of order $\beta^2$ of the elastic energy at the unloading point, e.g.
+//! 0.07 % of the energy dissipated so far in a three-point-bending facet — so the dissipated energy
+//! reported by the material-point driver dips by that much: the price of a $C^1$ law.
 //!
 //! **Paths** (§4.3): `UnloadReload` evaluates the transition curve above; `Limit` evaluates the limit
 //! curve holonomically, $y=\min(E_{ur}x,\ y_b(x))$ with the floor at $x_0$ (no history cap), so a facet that
