@@ -544,3 +544,65 @@ fn parameters_are_validated_on_construction() {
             .contains("kappa_c3")
     );
 }
+
+#[test]
+fn material_table_of_a_scene_selects_law_and_effects_by_name() {
+    use ldpm::material::{LawName, MaterialSpec};
+    let spec: MaterialSpec = toml::from_str(
+        r#"law = "talk"
+params = "biaxial"
+effects = ["fracture", "friction"]
+transition_width = 0.2"#,
+    )
+    .unwrap();
+    let law = spec.resolve().unwrap();
+    assert_eq!(law.name(), LawName::Talk);
+    assert_eq!(
+        law.effects(),
+        Effects {
+            fracture: true,
+            compression: false,
+            friction: true
+        }
+    );
+    assert_eq!(law.visit(Bytes).unwrap(), (40, false));
+    // inline parameters, unknown keys and misplaced options are errors naming the key
+    let inline: MaterialSpec = toml::from_str(
+        r#"law = "elastic"
+params = { E0 = 30000.0, alpha = 0.2 }"#,
+    )
+    .unwrap();
+    assert_eq!(inline.resolve().unwrap().visit(Bytes).unwrap(), (0, false));
+    let typo = toml::from_str::<MaterialSpec>("law = \"talk\"\nparams = \"biaxial\"\neffect = []");
+    assert!(typo.unwrap_err().to_string().contains("effect"));
+    let bad: MaterialSpec = toml::from_str(
+        r#"law = "cusatis2011"
+params = "chrono_benchmark"
+transition_width = 0.1"#,
+    )
+    .unwrap();
+    assert!(
+        bad.resolve()
+            .unwrap_err()
+            .to_string()
+            .contains("transition_width")
+    );
+    let bad: MaterialSpec = toml::from_str(
+        r#"law = "talk"
+params = "biaxial"
+effects = ["compression", "friction"]"#,
+    )
+    .unwrap();
+    assert!(bad.resolve().unwrap_err().to_string().contains("friction"));
+    let bad: MaterialSpec = toml::from_str(
+        r#"law = "talk"
+params = { E0 = 30000.0, alpha = 0.2 }"#,
+    )
+    .unwrap();
+    assert!(
+        bad.resolve()
+            .unwrap_err()
+            .to_string()
+            .contains("missing field")
+    );
+}
