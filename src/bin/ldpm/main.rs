@@ -1,12 +1,11 @@
 //! The `ldpm` command line. Each subcommand lives in its own file of this directory; `anyhow` is used
 //! only here.
-//!
-//! Exit codes: 0 success, 2 bad input (usage, files, parameters — the message names the field),
-//! 1 any other failure.
 
 use clap::{Parser, Subcommand};
 
+mod elastic;
 mod material;
+mod mesh;
 
 #[derive(Parser)]
 #[command(
@@ -21,11 +20,15 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Uniaxial elastic compression of a built-in box lattice: apparent E and ν.
+    Elastic(elastic::Args),
+    /// Generate the particle mesh of a scene's specimen (nodes, tets, facets).
+    Mesh(mesh::Args),
     /// Drive one facet of a constitutive law along a strain path (no mesh needed).
     Material(material::MaterialArgs),
 }
 
-/// Marks an error caused by bad user input (exit code 2).
+/// Marks an error caused by bad command-line input (a path file, a parameter): exit code 2.
 #[derive(Debug)]
 pub struct InputError(pub String);
 
@@ -40,14 +43,18 @@ impl std::error::Error for InputError {}
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result: anyhow::Result<()> = match cli.command {
-        Command::Material(args) => material::run(&args),
+        Command::Elastic(a) => elastic::run(a),
+        Command::Mesh(a) => mesh::run(a),
+        Command::Material(a) => material::run(&a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            let input = e.chain().any(|c| c.is::<InputError>());
-            std::process::ExitCode::from(if input { 2 } else { 1 })
+            // Bad input files (scenes, paths, parameters) exit with 2, failures of a run with 1.
+            let bad_input = e.downcast_ref::<ldpm::error::SceneError>().is_some()
+                || e.chain().any(|c| c.is::<InputError>());
+            std::process::ExitCode::from(if bad_input { 2 } else { 1 })
         }
     }
 }
