@@ -50,10 +50,19 @@ fn the_issue_example_and_a_material_table_are_accepted() {
     )
     .unwrap();
     let mat = m.material.unwrap();
+    assert_eq!(mat.law, ldpm::material::LawName::Talk);
     assert_eq!(
-        (mat.law.as_str(), mat.params.as_deref()),
-        ("talk", Some("three_point_bending"))
+        mat.params,
+        ldpm::material::spec::ParamsSource::Builtin("three_point_bending".into())
     );
+    // the table is validated with the scene: a bad parameter set is located at its key
+    let e = Scene::parse(
+        &format!("{BASE}[material]\nlaw = \"talk\"\nparams = \"no_such_set\"\n"),
+        "s.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("no_such_set"), "{e}");
 }
 
 #[test]

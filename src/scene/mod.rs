@@ -28,6 +28,7 @@
 
 use crate::error::{GeometryError, SceneError};
 use crate::geometry::{AggregateVolume, Fuller, GeometrySpec, Specimen};
+use crate::material::MaterialSpec;
 use serde::Deserialize;
 use std::path::Path;
 
@@ -40,7 +41,7 @@ pub struct Scene {
     pub seed: u64,
     pub specimen: SpecimenTable,
     pub particles: ParticlesTable,
-    pub material: Option<MaterialTable>,
+    pub material: Option<MaterialSpec>,
 }
 
 /// Specimen shape names.
@@ -91,14 +92,6 @@ pub struct ParticlesTable {
 
 fn classical_fuller() -> f64 {
     0.5
-}
-
-/// `[material]`: the facet law by name and an optional named parameter set (read by the laws).
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct MaterialTable {
-    pub law: String,
-    pub params: Option<String>,
 }
 
 /// A validation failure before it is located in the file: table, key, reason.
@@ -169,9 +162,18 @@ impl Scene {
             return Err(key_err("particles", "max_trials", "must be ≥ 1"));
         }
         if let Some(m) = &self.material
-            && m.law.trim().is_empty()
+            && let Err(e) = m.resolve()
         {
-            return Err(key_err("material", "law", "must name a facet law"));
+            let key = match &e {
+                crate::error::MaterialError::BadParameter { name, .. } => name.to_string(),
+                crate::error::MaterialError::Invalid(msg) => msg
+                    .split(':')
+                    .next()
+                    .unwrap_or("material")
+                    .trim()
+                    .to_string(),
+            };
+            return Err(key_err("material", &key, e.to_string()));
         }
         Ok(())
     }

@@ -31,16 +31,18 @@ pub struct Args {
     /// Seed of the jitter.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Normal facet modulus E0, MPa (default: the talk's three-point-bending set).
-    #[arg(long, default_value_t = 57_180.0)]
-    e0: f64,
-    /// Shear-normal coupling α.
-    #[arg(long, default_value_t = 0.25)]
-    alpha: f64,
+    /// Normal facet modulus E0, MPa (default: the scene's elastic [material], else the talk's
+    /// three-point-bending set, 57180 MPa).
+    #[arg(long)]
+    e0: Option<f64>,
+    /// Shear-normal coupling α (default: the scene's, else 0.25).
+    #[arg(long)]
+    alpha: Option<f64>,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let t0 = std::time::Instant::now();
+    let mut law = Elastic::new(57_180.0, 0.25)?;
     let tess = if a.block {
         block_lattice([a.cells; 3], [a.size; 3], a.jitter, a.seed)
             .context("building the lattice")?
@@ -55,14 +57,23 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         if scene.specimen.shape != ldpm::scene::Shape::Prism {
             anyhow::bail!("{name}: [specimen] shape must be \"prism\" for the uniaxial test");
         }
+        if let Some(m) = &scene.material {
+            match m.resolve()? {
+                ldpm::material::LawSpec::Elastic(e) => law = e,
+                _ => {
+                    anyhow::bail!("{name}: [material] law must be \"elastic\" for the elastic test")
+                }
+            }
+        }
         let g = ldpm::geometry::generate(&scene.geometry_spec()?, scene.seed)?;
         println!("scene {name}: seed {}", scene.seed);
         g.tessellate()?.0
     };
     let (nodes, tets, facets) = (tess.n_nodes(), tess.n_tets(), tess.n_facets());
-    let model = Model::new(tess, Elastic::new(a.e0, a.alpha)?)?;
+    let law = Elastic::new(a.e0.unwrap_or(law.e0), a.alpha.unwrap_or(law.alpha))?;
+    let model = Model::new(tess, law)?;
     let r = uniaxial_compression(&model, 1e-4, 1e-10, 50_000)?;
-    let (e_lit, nu_lit) = lattice_estimate(a.e0, a.alpha);
+    let (e_lit, nu_lit) = lattice_estimate(law.e0, law.alpha);
     println!(
         "lattice: {nodes} nodes, {tets} tets, {facets} facets ({} DOFs)",
         6 * nodes
