@@ -6,13 +6,17 @@
 //! `f64` evaluation, finite differences and forward-mode AD (num-dual) run the same code.
 //!
 //! Module map:
+//! - [`geometry`]: Fuller sieve, specimens, boundary nodes, seeded particle placement (spec §1.1–1.5);
 //! - [`mesh`]: nodes and tetrahedra, CSV input/output;
-//! - [`tessellation`]: edge/face/tet points, 12 facets per tet, cells and masses (spec §1.6–1.9);
+//! - [`tessellation`]: exact Delaunay, edge/face/tet points, 12 facets per tet, cells and masses
+//!   (spec §1.5–1.9);
 //! - [`kinematics`]: rigid-body jump, facet strains, forces, B operator, facet stiffness (spec §2);
 //! - [`material`]: facet constitutive laws (spec §3–4);
 //! - [`model`]: the internal force vector assembled over tetrahedra;
 //! - [`lattice`]: small structured lattices for examples and tests;
-//! - [`uniaxial`]: uniaxial elastic compression of a box lattice (apparent E and ν).
+//! - [`uniaxial`]: uniaxial elastic compression of a box lattice (apparent E and ν);
+//! - [`scene`]: TOML scenes (specimen, particles, material) with located errors;
+//! - [`io`]: VTU output.
 //!
 //! ```
 //! use ldpm::{lattice, material::Elastic, model::Model};
