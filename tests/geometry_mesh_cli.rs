@@ -153,10 +153,10 @@ fn a_bad_scene_exits_with_2_and_names_file_line_and_key() {
         (
             SCENE.replace(
                 "params = \"three_point_bending\"",
-                "params = \"x\"\neffects = 3",
+                "params = \"three_point_bending\"\ncolour = 3",
             ),
             "13",
-            "effects",
+            "colour",
         ),
     ];
     for (k, (text, line, key)) in cases.iter().enumerate() {
