@@ -22,7 +22,7 @@ fn shipped_scenes_are_valid() {
             .geometry_spec()
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         // mesh the small specimens end to end (≤ 0.2 L): the cell volumes tile the specimen
-        if spec.specimen.volume() <= 2.0e5 {
+        if spec.specimen.analytic_volume() <= 2.0e5 {
             let g = ldpm::geometry::generate(&spec, scene.seed).unwrap();
             let (t, _) = g.tessellate().unwrap();
             let v = g.stats.specimen_volume;
