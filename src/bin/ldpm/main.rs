@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod elastic;
+mod material;
 mod mesh;
 
 #[derive(Parser)]
@@ -23,20 +24,36 @@ enum Command {
     Elastic(elastic::Args),
     /// Generate the particle mesh of a scene's specimen (nodes, tets, facets).
     Mesh(mesh::Args),
+    /// Drive one facet of a constitutive law along a strain path (no mesh needed).
+    Material(material::MaterialArgs),
 }
+
+/// Marks an error caused by bad command-line input (a path file, a parameter): exit code 2.
+#[derive(Debug)]
+pub struct InputError(pub String);
+
+impl std::fmt::Display for InputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for InputError {}
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result: anyhow::Result<()> = match cli.command {
         Command::Elastic(a) => elastic::run(a),
         Command::Mesh(a) => mesh::run(a),
+        Command::Material(a) => material::run(&a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            // Bad input files (scenes) exit with 2, failures of a run with 1.
-            let bad_input = e.downcast_ref::<ldpm::error::SceneError>().is_some();
+            // Bad input files (scenes, paths, parameters) exit with 2, failures of a run with 1.
+            let bad_input = e.downcast_ref::<ldpm::error::SceneError>().is_some()
+                || e.chain().any(|c| c.is::<InputError>());
             std::process::ExitCode::from(if bad_input { 2 } else { 1 })
         }
     }

@@ -1,0 +1,369 @@
+//! The LDPM lattice as a [`StaticProblem`]: a [`System`] (model, DOF map with supports, prescribed
+//! pattern and platen ties, reference load), a [`JacobianBackend`], a [`LinearSolver`] and the
+//! committed facet histories.
+//!
+//! - Unknowns $u_r$ (free DOFs, then 6 per platen master); $u=\bar u+\lambda\hat u+Tu_r$ (spec §2.6).
+//! - Residual $R=T^Tf_{int}(u)-\lambda q_r$ at the committed histories ([`System`]'s
+//!   `residual_into`, f64).
+//! - Tangent $K_r=T^TK_TT$ through the backend into the CSC values of the fixed pattern, factorized by
+//!   the solver (symbolic analysis once, in [`LatticeProblem::new`]).
+//! - Effective reference load $\hat q=-\partial R/\partial\lambda=q_r-T^T K\hat u$: the product $K\hat u$ is
+//!   one forward-mode directional derivative of $f_{int}$ in the direction $\hat u$
+//!   (`num_dual::Dual64`, seeds $u+\varepsilon\hat u$), evaluated only on the tets that touch a DOF
+//!   with $\hat u\ne0$ — the other tets contribute nothing — with the same per-tet kernel
+//!   (`Model::tet_forces`) the residual uses. Pure force loading has $\hat u=0$ and $\hat q=q_r$.
+//! - Arc-length weights (spec §5.3): 1 for translations, $\bar l^2$ for rotations ($\bar l$ the mean
+//!   element length), for free and master unknowns alike.
+//! - Load measure: $\lambda\sum_r|q_r|$ (applied force) plus $\sum_d\hat u_d f_{int,d}/\max_d|\hat u_d|$
+//!   (the reaction resultant along the prescribed pattern). Control displacement: a weighted sum of
+//!   full DOFs and unknowns ([`Control`]); by default the load-weighted displacement of the loaded
+//!   unknowns, or the largest pattern amplitude $\lambda\max|\hat u|$.
+//! - Commit: `Model::update_histories` (law update with the path switch) into the trial histories,
+//!   then a swap; option B's flag adoption uses `FacetLaw::with_flags_of`.
+
+use super::problem::{DeterminantSign, Measures, StaticProblem};
+use super::SolveError;
+use crate::assembly::{Residual, ResidualScratch, System};
+use crate::jacobian::{JacobianBackend, JacobianError};
+use crate::linalg::{DenseLu, FaerLu, LinearSolveError, LinearSolver};
+use crate::material::FacetLaw;
+use num_dual::{Dual64, DualNum};
+
+/// A linear solver that may report the sign of the determinant of its last factorization.
+pub trait DeterminantReport {
+    fn determinant_sign(&self) -> Option<DeterminantSign> {
+        None
+    }
+}
+
+impl DeterminantReport for FaerLu {}
+
+impl DeterminantReport for DenseLu {
+    fn determinant_sign(&self) -> Option<DeterminantSign> {
+        DenseLu::determinant_sign(self).map(|(sign, negative)| DeterminantSign {
+            sign,
+            negative_pivots: Some(negative),
+        })
+    }
+}
+
+/// One term of a control displacement.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ControlDof {
+    /// A full DOF (6 per node, index $6i+c$).
+    Full(usize),
+    /// An unknown (e.g. a platen master DOF).
+    Unknown(usize),
+}
+
+/// Control displacement $\sum_k w_k\,u_{d_k}$.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Control(pub Vec<(ControlDof, f64)>);
+
+fn linsolve(e: LinearSolveError) -> SolveError {
+    match e {
+        LinearSolveError::Singular { step } => {
+            SolveError::singular(format!("no usable pivot at elimination step {step}"))
+        }
+        LinearSolveError::NonFinite { what, index } => SolveError::NonFinite { what, index },
+        e => SolveError::Problem {
+            reason: e.to_string(),
+        },
+    }
+}
+
+fn jacobian(e: JacobianError) -> SolveError {
+    match e {
+        JacobianError::NonFinite { what, index } => SolveError::NonFinite { what, index },
+        e => SolveError::Problem {
+            reason: e.to_string(),
+        },
+    }
+}
+
+/// The lattice problem. See the module documentation.
+pub struct LatticeProblem<L: FacetLaw, B: JacobianBackend<System<L>>, S: LinearSolver> {
+    pub sys: System<L>,
+    pub backend: B,
+    prep: B::Prepared,
+    pub solver: S,
+    values: Vec<f64>,
+    committed: Vec<L::History>,
+    trial: Vec<L::History>,
+    scratch: ResidualScratch<f64>,
+    qhat: Vec<f64>,
+    w: Vec<f64>,
+    /// Full DOFs without unknowns (supports and prescribed DOFs).
+    constrained: Vec<usize>,
+    /// Tets touching a DOF with $\hat u\ne0$.
+    pattern_tets: Vec<usize>,
+    ku_full: Vec<f64>,
+    ku_r: Vec<f64>,
+    u_hat_max: f64,
+    load_sum: f64,
+    control: Control,
+    measures: Measures,
+    reaction_norm: f64,
+}
+
+impl<L, B, S> LatticeProblem<L, B, S>
+where
+    L: FacetLaw,
+    B: JacobianBackend<System<L>>,
+    S: LinearSolver + DeterminantReport,
+{
+    /// Prepares the backend, analyses the pattern and sizes every work vector.
+    pub fn new(sys: System<L>, backend: B, mut solver: S) -> Result<Self, SolveError> {
+        let prep = backend.prepare(&sys).map_err(jacobian)?;
+        solver.analyze(sys.pattern()).map_err(linsolve)?;
+        let n = sys.n_unknowns();
+        let dofs = &sys.dofs;
+        let nf = dofs.n_full();
+        let model = &sys.model;
+        let lbar = model.tess.facets.iter().map(|f| f.length).sum::<f64>()
+            / model.n_facets().max(1) as f64;
+        let w = (0..n)
+            .map(|r| {
+                let c = match dofs.full_of_reduced(r) {
+                    Some(d) => d % 6,
+                    None => (r - dofs.n_free()) % 6,
+                };
+                if c < 3 { 1.0 } else { lbar * lbar }
+            })
+            .collect();
+        let constrained: Vec<usize> = (0..nf).filter(|&d| dofs.row(d).next().is_none()).collect();
+        let u_hat = dofs.u_hat();
+        let pattern_tets = (0..model.n_tets())
+            .filter(|&t| model.tet_dofs(t).iter().any(|&d| u_hat[d] != 0.0))
+            .collect();
+        let u_hat_max = u_hat.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let load_sum = sys.load().iter().map(|q| q.abs()).sum();
+        let control = if load_sum > 0.0 {
+            Control(
+                sys.load()
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, q)| **q != 0.0)
+                    .map(|(r, q)| (ControlDof::Unknown(r), q / load_sum))
+                    .collect(),
+            )
+        } else {
+            Control(Vec::new())
+        };
+        let committed = model.initial_history();
+        Ok(Self {
+            values: vec![0.0; sys.pattern().nnz()],
+            trial: committed.clone(),
+            committed,
+            scratch: sys.scratch(),
+            qhat: sys.load().to_vec(),
+            w,
+            constrained,
+            pattern_tets,
+            ku_full: vec![0.0; nf],
+            ku_r: vec![0.0; n],
+            u_hat_max,
+            load_sum,
+            control,
+            measures: Measures::default(),
+            reaction_norm: 0.0,
+            prep,
+            sys,
+            backend,
+            solver,
+        })
+    }
+
+    /// Sets the control displacement (see [`Control`]); an empty control means
+    /// $\lambda\max|\hat u|$.
+    pub fn set_control(&mut self, c: Control) -> Result<(), SolveError> {
+        for &(d, _) in &c.0 {
+            let ok = match d {
+                ControlDof::Full(d) => d < self.sys.dofs.n_full(),
+                ControlDof::Unknown(r) => r < self.sys.n_unknowns(),
+            };
+            if !ok {
+                return Err(SolveError::Problem {
+                    reason: format!("control DOF {d:?} out of range"),
+                });
+            }
+        }
+        self.control = c;
+        Ok(())
+    }
+
+    /// Committed facet histories.
+    pub fn histories(&self) -> &[L::History] {
+        &self.committed
+    }
+
+    /// Full displacement vector of the last residual evaluation.
+    pub fn full_displacements(&self) -> &[f64] {
+        &self.scratch.u
+    }
+
+    /// Full internal forces of the last residual evaluation.
+    pub fn full_forces(&self) -> &[f64] {
+        &self.scratch.f
+    }
+}
+
+impl<L, B, S> StaticProblem for LatticeProblem<L, B, S>
+where
+    L: FacetLaw,
+    B: JacobianBackend<System<L>>,
+    S: LinearSolver + DeterminantReport,
+{
+    type Snapshot = Vec<L::History>;
+
+    fn n_unknowns(&self) -> usize {
+        self.sys.n_unknowns()
+    }
+
+    fn residual_into(&mut self, u: &[f64], lambda: f64, out: &mut [f64]) -> Result<(), SolveError> {
+        self.sys
+            .residual_into(u, lambda, &self.committed, &mut self.scratch, out);
+        let (uf, f) = (&self.scratch.u, &self.scratch.f);
+        let u_hat = self.sys.dofs.u_hat();
+        let mut rn = 0.0;
+        let mut pattern_reaction = 0.0;
+        for &d in &self.constrained {
+            rn += f[d] * f[d];
+            pattern_reaction += u_hat[d] * f[d];
+        }
+        self.reaction_norm = rn.sqrt();
+        let mut load = lambda * self.load_sum;
+        if self.u_hat_max > 0.0 {
+            load += pattern_reaction / self.u_hat_max;
+        }
+        let control = if self.control.0.is_empty() {
+            lambda * self.u_hat_max
+        } else {
+            self.control
+                .0
+                .iter()
+                .map(|&(d, w)| {
+                    w * match d {
+                        ControlDof::Full(d) => uf[d],
+                        ControlDof::Unknown(r) => u[r],
+                    }
+                })
+                .sum()
+        };
+        self.measures = Measures { load, control };
+        Ok(())
+    }
+
+    fn reaction_norm(&self) -> f64 {
+        self.reaction_norm
+    }
+
+    fn assemble(&mut self, u: &[f64], lambda: f64) -> Result<(), SolveError> {
+        self.backend
+            .jacobian_into(
+                &mut self.prep,
+                &self.sys,
+                u,
+                lambda,
+                &self.committed,
+                &mut self.values,
+            )
+            .map_err(jacobian)?;
+        self.qhat.copy_from_slice(self.sys.load());
+        if self.pattern_tets.is_empty() {
+            return Ok(());
+        }
+        // K û by one directional derivative on the tets touching the pattern.
+        let model = &self.sys.model;
+        let uf = &mut self.scratch.u;
+        self.sys.dofs.expand_into(u, lambda, uf);
+        let u_hat = self.sys.dofs.u_hat();
+        self.ku_full.fill(0.0);
+        let mut fe = [Dual64::from(0.0); 24];
+        for &t in &self.pattern_tets {
+            let dofs = model.tet_dofs(t);
+            let q: [Dual64; 24] = std::array::from_fn(|k| Dual64::new(uf[dofs[k]], u_hat[dofs[k]]));
+            model.tet_forces(t, &q, &self.committed, &mut fe);
+            for k in 0..24 {
+                self.ku_full[dofs[k]] += fe[k].eps;
+            }
+        }
+        self.sys.dofs.restrict_into(&self.ku_full, &mut self.ku_r);
+        for (q, k) in self.qhat.iter_mut().zip(&self.ku_r) {
+            *q -= k;
+        }
+        Ok(())
+    }
+
+    fn factorize(&mut self) -> Result<(), SolveError> {
+        self.solver.factorize(&self.values).map_err(linsolve)
+    }
+
+    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), SolveError> {
+        self.solver.solve_in_place(rhs).map_err(linsolve)
+    }
+
+    fn reference_load(&self) -> &[f64] {
+        &self.qhat
+    }
+
+    fn load_pattern(&self) -> &[f64] {
+        self.sys.load()
+    }
+
+    fn weights(&self) -> &[f64] {
+        &self.w
+    }
+
+    fn determinant_sign(&self) -> Option<DeterminantSign> {
+        self.solver.determinant_sign()
+    }
+
+    fn measures(&self) -> Measures {
+        self.measures
+    }
+
+    fn reactions_into(&self, out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(self.constrained.iter().map(|&d| self.scratch.f[d]));
+    }
+
+    fn commit(&mut self, u: &[f64], lambda: f64) -> Result<usize, SolveError> {
+        let uf = &mut self.scratch.u;
+        self.sys.dofs.expand_into(u, lambda, uf);
+        let switched = self
+            .sys
+            .model
+            .update_histories(uf, &self.committed, &mut self.trial);
+        std::mem::swap(&mut self.committed, &mut self.trial);
+        Ok(switched)
+    }
+
+    fn adopt_flags(&mut self, u: &[f64], lambda: f64) -> Result<usize, SolveError> {
+        let uf = &mut self.scratch.u;
+        self.sys.dofs.expand_into(u, lambda, uf);
+        let model = &self.sys.model;
+        model.update_histories(uf, &self.committed, &mut self.trial);
+        let law = &model.law;
+        let mut switched = 0;
+        for (c, t) in self.committed.iter_mut().zip(&self.trial) {
+            if law.flags(c) != law.flags(t) {
+                *c = law.with_flags_of(c, t);
+                switched += 1;
+            }
+        }
+        Ok(switched)
+    }
+
+    fn new_snapshot(&self) -> Self::Snapshot {
+        self.committed.clone()
+    }
+
+    fn save(&self, snap: &mut Self::Snapshot) {
+        snap.clone_from(&self.committed);
+    }
+
+    fn restore(&mut self, snap: &Self::Snapshot) {
+        self.committed.clone_from(snap);
+    }
+}
