@@ -296,3 +296,187 @@ fn modified_newton_and_spherical_constraint_trace_the_analytic_path() {
         });
     }
 }
+
+/// The same snap-back with the talk's law (spec Law B with the transition curve and path flags) at a
+/// single facet point: $l=10$ mm, $A=100$ mm², three-point-bending parameters ($E_0=57180$ MPa,
+/// $\sigma_t=2.62$ MPa, $G_t=0.0272$ N/mm: $l_t=2E_0G_t/\sigma_t^2=453$ mm, $K_t=2E_0/(l_t/l-1)$). In pure
+/// tension the limit curve is $\sigma_b=\sigma_t\exp(-K_t(\epsilon-\epsilon_0)/\sigma_t)$, $\epsilon_0=\sigma_t/E_0$, so
+/// $P(\delta)=A\sigma_b(\delta/l)$ with initial slope $-AK_t/l\approx-2.6\cdot10^4$ N/mm. With the bar
+/// $k_b=5000$ N/mm the path snaps back right after the peak, down to the turning point where
+/// $dP/d\delta=-k_b$, i.e. $\sigma_b^*=k_b\sigma_tl/(AK_t)$, $u_{min}=\delta^*+P^*/k_b$; below it $u$ grows again.
+#[test]
+fn arc_length_traces_snap_back_of_a_talk_law_facet() {
+    use common::laws::FacetSpring;
+    use ldpm::material::{FacetLaw, TalkLaw, TalkOptions, TalkParams};
+    let params = TalkParams::builtin("three_point_bending").unwrap();
+    let law: TalkLaw = TalkLaw::new(params, TalkOptions::default()).unwrap();
+    let (l, a, kb) = (10.0, 100.0, 5000.0);
+    let spring = FacetSpring::new(law, l, a);
+    let (e, st_, gt) = (params.e0, params.sigma_t, params.g_t);
+    let lt = 2.0 * e * gt / (st_ * st_);
+    let kt = 2.0 * e / (lt / l - 1.0);
+    let eps0 = st_ / e;
+    let p_t = a * st_;
+    let limit = |d: f64| a * st_ * (-kt * (d / l - eps0) / st_).exp();
+    let sb_star = kb * st_ * l / (a * kt);
+    let d_star = l * (eps0 + st_ / kt * (st_ / sb_star).ln());
+    let u_min = d_star + a * sb_star / kb;
+
+    let mut p = Chain::new(
+        3,
+        vec![(0, 1, Kind::Spring(0)), (1, 2, Kind::Bar(kb))],
+        vec![spring],
+        vec![Bc::Fixed(0.0), Bc::Free, Bc::Free],
+        vec![0.0, 0.0, 1.0],
+        2,
+    );
+    let mut st = SolverState::initial(&mut p).unwrap();
+    let mut al = ArcLength::new(ArcLengthOptions {
+        initial: InitialStep::LoadFactor(0.1 * p_t),
+        max_ratio: 1.0,
+        ..Default::default()
+    });
+    let d = Driver::new(DriverOptions {
+        termination: Termination {
+            load_drop: Some(0.05),
+            max_increments: 400,
+            ..Default::default()
+        },
+        ..Default::default()
+    });
+    /// (opening, end displacement, load, limit flag during the increment).
+    struct Obs(Vec<(f64, f64, f64, bool)>, bool);
+    impl Observer<Chain<FacetSpring<TalkLaw>>> for Obs {
+        fn on_increment(
+            &mut self,
+            r: &IncrementRecord,
+            s: &SolverState,
+            p: &Chain<FacetSpring<TalkLaw>>,
+        ) {
+            let x1 = s.u[p.unknown_of(1).unwrap()];
+            self.0.push((x1, r.control, r.load, self.1));
+            self.1 = p.laws[0].law.flags(&p.hist[0]).fracture_limit();
+        }
+    }
+    let mut obs = Obs(Vec::new(), false);
+    let rep = d.run(&mut p, &mut al, &mut st, &mut [&mut obs]);
+    assert!(
+        matches!(rep.stop, StopReason::LoadDropped { .. }),
+        "{:?}",
+        rep.stop
+    );
+    let pts = &obs.0;
+    assert!(
+        pts.windows(2).all(|w| w[1].0 > w[0].0),
+        "the facet closed: the path turned back"
+    );
+    let snapback = pts
+        .windows(2)
+        .filter(|w| w[1].1 < w[0].1 && w[1].2 < w[0].2)
+        .count();
+    assert!(snapback >= 4, "only {snapback} snap-back increments");
+    // Force tolerance: 1e-4 of the force scale from the residual test, 1e-3·P_t with margin.
+    let tol = 1e-3 * p_t;
+    let (mut elastic, mut on_limit) = (0, 0);
+    for &(x1, _, load, lim) in pts {
+        if x1 / l < 0.85 * eps0 {
+            // Below the transition (which covers the top β_tr = 10 % of the elastic line).
+            assert!(
+                (load - a * e * x1 / l).abs() < tol,
+                "elastic point ({x1}, {load})"
+            );
+            elastic += 1;
+        }
+        if lim {
+            assert!(
+                (load - limit(x1)).abs() < tol,
+                "limit point ({x1}, {load}) vs {}",
+                limit(x1)
+            );
+            on_limit += 1;
+        }
+    }
+    assert!(
+        elastic >= 3 && on_limit >= 5,
+        "{elastic} elastic, {on_limit} limit points"
+    );
+    // The end of the snap-back: the smallest end displacement after the peak is within one arc
+    // length of the analytic u_min and not below it beyond the equilibrium tolerance.
+    let ipeak = pts
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.2.total_cmp(&b.1.2))
+        .unwrap()
+        .0;
+    let umin = pts[ipeak..]
+        .iter()
+        .map(|p| p.1)
+        .fold(f64::INFINITY, f64::min);
+    let dl = al.initial_length();
+    assert!(
+        umin >= u_min - tol / kb && umin < u_min + dl,
+        "u_min {umin} vs {u_min} (Δl {dl})"
+    );
+    // The peak is the law's strength (the transition curve rounds it off by < 1 %).
+    let peak = pts[ipeak].2;
+    assert!(
+        peak <= p_t * (1.0 + 1e-3) && peak > 0.99 * p_t,
+        "peak {peak} vs {p_t}"
+    );
+}
+
+#[test]
+fn displacement_control_stops_at_talk_law_snap_back() {
+    use common::laws::FacetSpring;
+    use ldpm::material::{TalkLaw, TalkOptions, TalkParams};
+    let params = TalkParams::builtin("three_point_bending").unwrap();
+    let law: TalkLaw = TalkLaw::new(params, TalkOptions::default()).unwrap();
+    let (l, a, kb) = (10.0, 100.0, 5000.0);
+    let p_t = a * params.sigma_t;
+    // The path snaps back right after the peak: the largest end displacement on it is at most the
+    // elastic value at the peak load, δ_0 + P_t/k_b.
+    let u_peak = l * params.sigma_t / params.e0 + p_t / kb;
+    let mut p = Chain::new(
+        3,
+        vec![(0, 1, Kind::Spring(0)), (1, 2, Kind::Bar(kb))],
+        vec![FacetSpring::new(law, l, a)],
+        vec![
+            Bc::Fixed(0.0),
+            Bc::Free,
+            Bc::Prescribed {
+                value: 0.0,
+                pattern: 1.0,
+            },
+        ],
+        vec![0.0; 3],
+        2,
+    );
+    let mut st = SolverState::initial(&mut p).unwrap();
+    let mut dc = DisplacementControl::new(DisplacementControlOptions {
+        dlambda: 0.05 * u_peak,
+        ..Default::default()
+    });
+    let d = Driver::new(DriverOptions {
+        termination: Termination {
+            target_control: Some(2.0 * u_peak),
+            max_increments: 500,
+            ..Default::default()
+        },
+        ..Default::default()
+    });
+    let mut rec = Recorder::new();
+    let rep = d.run(&mut p, &mut dc, &mut st, &mut [&mut rec]);
+    match rep.error() {
+        Some(SolveError::NoEquilibrium {
+            at_control,
+            last_converged,
+            ..
+        }) => {
+            assert!(*last_converged <= u_peak && *last_converged > 0.95 * u_peak);
+            assert!(at_control > last_converged);
+        }
+        other => panic!("expected NoEquilibrium, got {other:?}"),
+    }
+    // Nothing converged beyond the peak load: the run never jumped to the far branch.
+    assert!(rec.records.windows(2).all(|w| w[1].load >= w[0].load));
+}

@@ -95,3 +95,70 @@ impl SpringLaw for SmoothSoftening {
         }
     }
 }
+
+/// One facet point of a [`FacetLaw`] as a spring: opening $\delta$ → normal strain $\delta/l$, force
+/// $A\,\sigma_N$, tangent by one forward-mode derivative of the same `stress` code. Histories,
+/// updates and the path switch are the law's own.
+#[derive(Clone, Debug)]
+pub struct FacetSpring<L: ldpm::material::FacetLaw> {
+    pub law: L,
+    pub consts: L::Consts,
+    pub length: f64,
+    pub area: f64,
+}
+
+impl<L: ldpm::material::FacetLaw> FacetSpring<L> {
+    pub fn new(law: L, length: f64, area: f64) -> Self {
+        let consts = law
+            .prepare(&ldpm::material::FacetGeom {
+                length,
+                area,
+                diameters: [0.0, 0.0],
+            })
+            .expect("valid facet geometry");
+        Self {
+            law,
+            consts,
+            length,
+            area,
+        }
+    }
+
+    fn strain(&self, d: f64) -> ldpm::material::FacetStrain<f64> {
+        ldpm::material::FacetStrain {
+            n: d / self.length,
+            m: 0.0,
+            l: 0.0,
+            v: 0.0,
+        }
+    }
+}
+
+impl<L: ldpm::material::FacetLaw> SpringLaw for FacetSpring<L> {
+    type H = L::History;
+
+    fn initial(&self) -> L::History {
+        self.law.initial_history(&self.consts)
+    }
+
+    fn force(&self, d: f64, h: &L::History) -> (f64, f64) {
+        use num_dual::Dual64;
+        let e = ldpm::material::FacetStrain {
+            n: Dual64::new(d / self.length, 1.0 / self.length),
+            m: Dual64::from(0.0),
+            l: Dual64::from(0.0),
+            v: Dual64::from(0.0),
+        };
+        let s = self.law.stress(&self.consts, &e, h)[0];
+        (self.area * s.re, self.area * s.eps)
+    }
+
+    fn update(&self, d: f64, h: &L::History) -> (L::History, bool) {
+        let u = self.law.update(&self.consts, &self.strain(d), h);
+        (u.history, u.switched)
+    }
+
+    fn with_flags_of(&self, h: &L::History, trial: &L::History) -> L::History {
+        self.law.with_flags_of(h, trial)
+    }
+}
