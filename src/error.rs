@@ -54,4 +54,8 @@ pub enum ModelError {
     },
     #[error("non-finite value in {what} at index {index}")]
     NonFinite { what: &'static str, index: usize },
+    #[error("constraint {index}: {reason}")]
+    Constraint { index: usize, reason: String },
+    #[error("sparsity pattern: {0}")]
+    Pattern(String),
 }

@@ -11,7 +11,10 @@
 //! - [`kinematics`]: rigid-body jump, facet strains, forces, B operator, facet stiffness (spec §2);
 //! - [`material`]: facet constitutive laws (spec §3–4);
 //! - [`model`]: the internal force vector assembled over tetrahedra;
-//! - [`lattice`]: small structured lattices for examples and tests.
+//! - [`lattice`]: small structured lattices for examples and tests;
+//! - [`assembly`]: DOF map, tangent sparsity pattern, tet → CSC slot map, reduced residual (spec §5.1, §6.3);
+//! - [`jacobian`]: finite differences, plain/colored forward AD, element AD, coloring (spec §6.1–6.5);
+//! - [`linalg`]: sparse LU with symbolic reuse, dense LU (spec §6.6).
 //!
 //! ```
 //! use ldpm::{lattice, material::Elastic, model::Model};
@@ -23,9 +26,12 @@
 //! assert!(f.iter().all(|&x| x == 0.0));
 //! ```
 
+pub mod assembly;
 pub mod error;
+pub mod jacobian;
 pub mod kinematics;
 pub mod lattice;
+pub mod linalg;
 pub mod material;
 pub mod mesh;
 pub mod model;

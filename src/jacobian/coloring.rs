@@ -1,0 +1,581 @@
+//! Column coloring for compressed Jacobian evaluation (spec §6.4; Gebremedhin, Manne & Pothen 2005).
+//!
+//! Columns $j,k$ are *structurally orthogonal* if no row has nonzeros in both; a group of mutually
+//! orthogonal columns is obtained from one seed $\sum_{j\in c}e_j$. A partition into such groups is a
+//! distance-1 coloring of the column intersection graph $G_c$ (edge $j$–$k$ iff the columns share a
+//! row). Any valid coloring needs at least $\max_i \mathrm{nnz}(\text{row } i)$ colors (the columns of
+//! one row are pairwise adjacent).
+//!
+//! Greedy sequential coloring visits the columns in an order and gives each the smallest color not
+//! used by its colored neighbours (at most $\Delta(G_c)+1$ colors). Orders: natural; largest-first
+//! (Welsh–Powell, the talk's choice); smallest-last (Matula–Beck degeneracy order); incidence-degree
+//! (next: most already-ordered neighbours); DSATUR (dynamic: largest number of distinct neighbour
+//! colors). A recoloring pass (Culberson's iterated greedy) re-runs greedy with the vertices grouped
+//! by their current color class; it never increases the number of colors.
+//!
+//! LDPM tangents have 6×6 node blocks, so the columns of one node's free DOFs have identical
+//! patterns (*indistinguishable* columns). Two schemes work on the quotient graph of those groups
+//! (a node graph at distance 2, spec §6.4), which is ~36× smaller:
+//! - [`Scheme::Blocks`]: color the groups, DOF $k$ of a group with color $c$ gets color $s\,c+k$
+//!   ($s$ = largest group size) — the spec's "node colors ×6";
+//! - [`Scheme::Multi`]: greedy multicoloring, each group takes the $|g|$ smallest colors free among
+//!   its neighbours' (never worse than `Blocks` for the same order, often better on irregular
+//!   lattices because the DOF colors of different nodes may interleave).
+
+use crate::assembly::SparsityPattern;
+
+/// Vertex orders for greedy coloring.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Order {
+    Natural,
+    LargestFirst,
+    SmallestLast,
+    IncidenceDegree,
+    Dsatur,
+}
+
+impl Order {
+    pub const ALL: [Order; 5] = [
+        Order::Natural,
+        Order::LargestFirst,
+        Order::SmallestLast,
+        Order::IncidenceDegree,
+        Order::Dsatur,
+    ];
+
+    /// Name used on the command line and in outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Order::Natural => "natural",
+            Order::LargestFirst => "largest_first",
+            Order::SmallestLast => "smallest_last",
+            Order::IncidenceDegree => "incidence_degree",
+            Order::Dsatur => "dsatur",
+        }
+    }
+
+    /// Parses [`Order::name`].
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|o| o.name() == s)
+    }
+}
+
+/// Granularity of the graph that is colored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Scheme {
+    /// The column intersection graph itself.
+    Columns,
+    /// Groups of indistinguishable columns, colored once, DOF colors $s\,c+k$.
+    Blocks,
+    /// Groups of indistinguishable columns, greedy multicoloring.
+    Multi,
+}
+
+impl Scheme {
+    pub const ALL: [Scheme; 3] = [Scheme::Columns, Scheme::Blocks, Scheme::Multi];
+    pub fn name(self) -> &'static str {
+        match self {
+            Scheme::Columns => "columns",
+            Scheme::Blocks => "blocks",
+            Scheme::Multi => "multi",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|o| o.name() == s)
+    }
+}
+
+/// How to color: graph granularity, vertex order, recoloring passes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ColoringOptions {
+    pub scheme: Scheme,
+    pub order: Order,
+    /// Iterated-greedy recoloring passes after the first greedy coloring (0: none).
+    pub recolor_passes: usize,
+}
+
+impl Default for ColoringOptions {
+    /// The talk's choice: largest-first greedy on the column intersection graph.
+    fn default() -> Self {
+        Self {
+            scheme: Scheme::Columns,
+            order: Order::LargestFirst,
+            recolor_passes: 0,
+        }
+    }
+}
+
+/// A column coloring: `colors[j]` in `0..n_colors`, every color used.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Coloring {
+    pub colors: Vec<u32>,
+    pub n_colors: usize,
+}
+
+impl Coloring {
+    /// Columns of each color, CSR: `(ptr, cols)` with `cols[ptr[c]..ptr[c+1]]` of color `c`.
+    pub fn groups(&self) -> (Vec<usize>, Vec<u32>) {
+        let mut ptr = vec![0usize; self.n_colors + 1];
+        for &c in &self.colors {
+            ptr[c as usize + 1] += 1;
+        }
+        for c in 0..self.n_colors {
+            ptr[c + 1] += ptr[c];
+        }
+        let mut next = ptr.clone();
+        let mut cols = vec![0u32; self.colors.len()];
+        for (j, &c) in self.colors.iter().enumerate() {
+            cols[next[c as usize]] = j as u32;
+            next[c as usize] += 1;
+        }
+        (ptr, cols)
+    }
+
+    /// Renumbers colors to `0..k` in order of first use, dropping unused ones.
+    fn compacted(colors: Vec<u32>) -> Self {
+        let max = colors.iter().copied().max().map_or(0, |m| m as usize + 1);
+        let mut map = vec![u32::MAX; max];
+        let mut k = 0u32;
+        let mut sorted: Vec<u32> = colors.clone();
+        sorted.sort_unstable();
+        sorted.dedup();
+        for c in sorted {
+            map[c as usize] = k;
+            k += 1;
+        }
+        Self {
+            colors: colors.into_iter().map(|c| map[c as usize]).collect(),
+            n_colors: k as usize,
+        }
+    }
+}
+
+/// An undirected graph in CSR form without self loops.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Graph {
+    pub ptr: Vec<usize>,
+    pub adj: Vec<u32>,
+}
+
+impl Graph {
+    pub fn n(&self) -> usize {
+        self.ptr.len() - 1
+    }
+    #[inline]
+    pub fn neighbours(&self, v: usize) -> &[u32] {
+        &self.adj[self.ptr[v]..self.ptr[v + 1]]
+    }
+    #[inline]
+    pub fn degree(&self, v: usize) -> usize {
+        self.ptr[v + 1] - self.ptr[v]
+    }
+    pub fn max_degree(&self) -> usize {
+        (0..self.n()).map(|v| self.degree(v)).max().unwrap_or(0)
+    }
+}
+
+/// Column intersection graph of a pattern (columns sharing a row are adjacent).
+pub fn column_intersection_graph(p: &SparsityPattern) -> Graph {
+    let (row_ptr, row_cols) = p.rows();
+    let n = p.n();
+    let mut mark = vec![u32::MAX; n];
+    let mut ptr = Vec::with_capacity(n + 1);
+    let mut adj = Vec::new();
+    ptr.push(0);
+    for j in 0..n {
+        mark[j] = j as u32;
+        let start = adj.len();
+        for &r in p.col(j) {
+            for &k in &row_cols[row_ptr[r]..row_ptr[r + 1]] {
+                if mark[k as usize] != j as u32 {
+                    mark[k as usize] = j as u32;
+                    adj.push(k);
+                }
+            }
+        }
+        adj[start..].sort_unstable();
+        ptr.push(adj.len());
+    }
+    Graph { ptr, adj }
+}
+
+/// Groups of indistinguishable columns (identical row sets), in order of their first column:
+/// `(group_of_column, members)`.
+pub fn indistinguishable_groups(p: &SparsityPattern) -> (Vec<u32>, Vec<Vec<u32>>) {
+    use std::collections::HashMap;
+    let mut index: HashMap<&[usize], u32> = HashMap::new();
+    let mut group = vec![0u32; p.n()];
+    let mut members: Vec<Vec<u32>> = Vec::new();
+    for (j, g) in group.iter_mut().enumerate() {
+        let id = *index.entry(p.col(j)).or_insert_with(|| {
+            members.push(Vec::new());
+            (members.len() - 1) as u32
+        });
+        members[id as usize].push(j as u32);
+        *g = id;
+    }
+    (group, members)
+}
+
+/// Quotient of the column intersection graph over column groups.
+fn quotient_graph(p: &SparsityPattern, group: &[u32], members: &[Vec<u32>]) -> Graph {
+    let (row_ptr, row_cols) = p.rows();
+    let ng = members.len();
+    let mut mark = vec![u32::MAX; ng];
+    let mut ptr = Vec::with_capacity(ng + 1);
+    let mut adj = Vec::new();
+    ptr.push(0);
+    for (g, m) in members.iter().enumerate() {
+        mark[g] = g as u32;
+        let start = adj.len();
+        for &r in p.col(m[0] as usize) {
+            for &k in &row_cols[row_ptr[r]..row_ptr[r + 1]] {
+                let h = group[k as usize];
+                if mark[h as usize] != g as u32 {
+                    mark[h as usize] = g as u32;
+                    adj.push(h);
+                }
+            }
+        }
+        adj[start..].sort_unstable();
+        ptr.push(adj.len());
+    }
+    Graph { ptr, adj }
+}
+
+/// Vertex order for greedy coloring (`weights[v]` = number of colors vertex `v` needs; degrees are
+/// weighted by the neighbours' weights). DSATUR is dynamic and colors while ordering; its order is
+/// returned and re-coloring it greedily reproduces its coloring.
+pub fn order_vertices(g: &Graph, weights: &[u32], order: Order) -> Vec<u32> {
+    let n = g.n();
+    let wdeg: Vec<usize> = (0..n)
+        .map(|v| {
+            g.neighbours(v)
+                .iter()
+                .map(|&u| weights[u as usize] as usize)
+                .sum()
+        })
+        .collect();
+    match order {
+        Order::Natural => (0..n as u32).collect(),
+        Order::LargestFirst => {
+            let mut o: Vec<u32> = (0..n as u32).collect();
+            o.sort_by_key(|&v| std::cmp::Reverse(wdeg[v as usize]));
+            o
+        }
+        Order::SmallestLast => smallest_last(g, &wdeg, weights),
+        Order::IncidenceDegree => incidence_degree(g, weights),
+        Order::Dsatur => dsatur_order(g, weights, &wdeg),
+    }
+}
+
+/// Bucket queue keyed by a small integer, with O(1) moves (intrusive doubly linked lists).
+struct Buckets {
+    head: Vec<u32>,
+    next: Vec<u32>,
+    prev: Vec<u32>,
+    key: Vec<usize>,
+}
+
+const NIL: u32 = u32::MAX;
+
+impl Buckets {
+    fn new(keys: &[usize], max_key: usize) -> Self {
+        let n = keys.len();
+        let mut b = Self {
+            head: vec![NIL; max_key + 1],
+            next: vec![NIL; n],
+            prev: vec![NIL; n],
+            key: keys.to_vec(),
+        };
+        for v in (0..n).rev() {
+            b.push(v as u32);
+        }
+        b
+    }
+    fn push(&mut self, v: u32) {
+        let k = self.key[v as usize];
+        let h = self.head[k];
+        self.next[v as usize] = h;
+        self.prev[v as usize] = NIL;
+        if h != NIL {
+            self.prev[h as usize] = v;
+        }
+        self.head[k] = v;
+    }
+    fn remove(&mut self, v: u32) {
+        let (p, nx) = (self.prev[v as usize], self.next[v as usize]);
+        if p != NIL {
+            self.next[p as usize] = nx;
+        } else {
+            self.head[self.key[v as usize]] = nx;
+        }
+        if nx != NIL {
+            self.prev[nx as usize] = p;
+        }
+    }
+    fn rekey(&mut self, v: u32, k: usize) {
+        self.remove(v);
+        self.key[v as usize] = k;
+        self.push(v);
+    }
+}
+
+/// Smallest-last: repeatedly remove a vertex of minimum (weighted) degree in the remaining graph;
+/// color in the reverse removal order.
+fn smallest_last(g: &Graph, wdeg: &[usize], weights: &[u32]) -> Vec<u32> {
+    let n = g.n();
+    let max = wdeg.iter().copied().max().unwrap_or(0);
+    let mut b = Buckets::new(wdeg, max);
+    let mut removed = vec![false; n];
+    let mut out = Vec::with_capacity(n);
+    let mut lo = 0usize;
+    for _ in 0..n {
+        while b.head[lo] == NIL {
+            lo += 1;
+        }
+        let v = b.head[lo];
+        b.remove(v);
+        removed[v as usize] = true;
+        out.push(v);
+        for &u in g.neighbours(v as usize) {
+            if !removed[u as usize] {
+                let k = b.key[u as usize] - weights[v as usize] as usize;
+                b.rekey(u, k);
+                lo = lo.min(k);
+            }
+        }
+        lo = lo.saturating_sub(0);
+    }
+    out.reverse();
+    out
+}
+
+/// Incidence degree: next vertex is one with the most (weighted) already-ordered neighbours.
+fn incidence_degree(g: &Graph, weights: &[u32]) -> Vec<u32> {
+    let n = g.n();
+    let total: usize = weights.iter().map(|&w| w as usize).sum();
+    let mut b = Buckets::new(&vec![0; n], total.max(1));
+    let mut done = vec![false; n];
+    let mut out = Vec::with_capacity(n);
+    let mut hi = 0usize;
+    for _ in 0..n {
+        while b.head[hi] == NIL {
+            hi -= 1;
+        }
+        let v = b.head[hi];
+        b.remove(v);
+        done[v as usize] = true;
+        out.push(v);
+        for &u in g.neighbours(v as usize) {
+            if !done[u as usize] {
+                let k = b.key[u as usize] + weights[v as usize] as usize;
+                b.rekey(u, k);
+                hi = hi.max(k);
+            }
+        }
+    }
+    out
+}
+
+/// Greedy (multi)coloring in the given order: vertex `v` takes the `weights[v]` smallest colors not
+/// used by its colored neighbours. Returns the first color of each vertex (its colors are
+/// `first[v]..` skipping forbidden ones is avoided by returning the explicit color list).
+fn greedy_multi(g: &Graph, weights: &[u32], order: &[u32]) -> Vec<Vec<u32>> {
+    let n = g.n();
+    let mut colors: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut stamp: Vec<u32> = Vec::new();
+    for (step, &v) in order.iter().enumerate() {
+        let v = v as usize;
+        let s = step as u32;
+        for &u in g.neighbours(v) {
+            for &c in &colors[u as usize] {
+                let c = c as usize;
+                if c >= stamp.len() {
+                    stamp.resize(c + 1, u32::MAX);
+                }
+                stamp[c] = s;
+            }
+        }
+        let mut c = 0usize;
+        let need = weights[v] as usize;
+        let mut mine = Vec::with_capacity(need);
+        while mine.len() < need {
+            if c >= stamp.len() || stamp[c] != s {
+                mine.push(c as u32);
+            }
+            c += 1;
+        }
+        colors[v] = mine;
+    }
+    colors
+}
+
+/// DSATUR order (Brélaz): repeatedly color the vertex with the most distinct neighbour colors
+/// (ties: largest weighted degree), with greedy multicoloring.
+fn dsatur_order(g: &Graph, weights: &[u32], wdeg: &[usize]) -> Vec<u32> {
+    use std::collections::BinaryHeap;
+    let n = g.n();
+    let mut colors: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut seen: Vec<Vec<u64>> = vec![Vec::new(); n];
+    let mut sat = vec![0usize; n];
+    let mut done = vec![false; n];
+    let mut heap: BinaryHeap<(usize, usize, std::cmp::Reverse<u32>)> = (0..n)
+        .map(|v| (0, wdeg[v], std::cmp::Reverse(v as u32)))
+        .collect();
+    let mut out = Vec::with_capacity(n);
+    let mut forbidden: Vec<u64> = Vec::new();
+    while let Some((s, _, std::cmp::Reverse(v))) = heap.pop() {
+        let vi = v as usize;
+        if done[vi] || s != sat[vi] {
+            continue;
+        }
+        done[vi] = true;
+        out.push(v);
+        forbidden.clear();
+        forbidden.extend_from_slice(&seen[vi]);
+        let mut mine = Vec::with_capacity(weights[vi] as usize);
+        let mut c = 0usize;
+        while mine.len() < weights[vi] as usize {
+            let (w, b) = (c / 64, c % 64);
+            if w >= forbidden.len() || forbidden[w] & (1 << b) == 0 {
+                mine.push(c as u32);
+            }
+            c += 1;
+        }
+        for &u in g.neighbours(vi) {
+            let ui = u as usize;
+            if done[ui] {
+                continue;
+            }
+            let mut changed = false;
+            for &c in &mine {
+                let (w, b) = (c as usize / 64, c as usize % 64);
+                if seen[ui].len() <= w {
+                    seen[ui].resize(w + 1, 0);
+                }
+                if seen[ui][w] & (1 << b) == 0 {
+                    seen[ui][w] |= 1 << b;
+                    sat[ui] += 1;
+                    changed = true;
+                }
+            }
+            if changed {
+                heap.push((sat[ui], wdeg[ui], std::cmp::Reverse(u)));
+            }
+        }
+        colors[vi] = mine;
+    }
+    out
+}
+
+/// Iterated greedy (Culberson): recolor with vertices grouped by color class; the number of colors
+/// never increases. Class orders cycle through: reverse, largest class first, smallest first.
+fn recolor(g: &Graph, weights: &[u32], colors: Vec<Vec<u32>>, passes: usize) -> Vec<Vec<u32>> {
+    let n_colors = |c: &[Vec<u32>]| {
+        c.iter()
+            .flatten()
+            .copied()
+            .max()
+            .map_or(0, |m| m as usize + 1)
+    };
+    let mut best = colors;
+    let mut cur = best.clone();
+    for p in 0..passes {
+        // Key of a vertex: its smallest color; vertices of one class stay together.
+        let k = n_colors(&cur);
+        let mut size = vec![0usize; k];
+        for c in &cur {
+            size[c[0] as usize] += 1;
+        }
+        let mut class_order: Vec<usize> = (0..k).collect();
+        match p % 3 {
+            0 => class_order.reverse(),
+            1 => class_order.sort_by_key(|&c| std::cmp::Reverse(size[c])),
+            _ => class_order.sort_by_key(|&c| size[c]),
+        }
+        let mut rank = vec![0usize; k];
+        for (r, &c) in class_order.iter().enumerate() {
+            rank[c] = r;
+        }
+        let mut order: Vec<u32> = (0..g.n() as u32).collect();
+        order.sort_by_key(|&v| rank[cur[v as usize][0] as usize]);
+        cur = greedy_multi(g, weights, &order);
+        if n_colors(&cur) <= n_colors(&best) {
+            best = cur.clone();
+        }
+    }
+    best
+}
+
+/// Colors the columns of a pattern so that every color class is structurally orthogonal.
+pub fn color_columns(p: &SparsityPattern, opts: &ColoringOptions) -> Coloring {
+    if p.n() == 0 {
+        return Coloring {
+            colors: Vec::new(),
+            n_colors: 0,
+        };
+    }
+    match opts.scheme {
+        Scheme::Columns => {
+            let g = column_intersection_graph(p);
+            let w = vec![1u32; g.n()];
+            let order = order_vertices(&g, &w, opts.order);
+            let c = recolor(&g, &w, greedy_multi(&g, &w, &order), opts.recolor_passes);
+            Coloring::compacted(c.into_iter().map(|c| c[0]).collect())
+        }
+        Scheme::Blocks | Scheme::Multi => {
+            let (group, members) = indistinguishable_groups(p);
+            let g = quotient_graph(p, &group, &members);
+            let (colors, size) = if opts.scheme == Scheme::Blocks {
+                let w = vec![1u32; g.n()];
+                let order = order_vertices(&g, &w, opts.order);
+                let c = recolor(&g, &w, greedy_multi(&g, &w, &order), opts.recolor_passes);
+                let s = members.iter().map(Vec::len).max().unwrap_or(1) as u32;
+                (
+                    c.into_iter()
+                        .map(|c| (0..s).map(|k| s * c[0] + k).collect())
+                        .collect::<Vec<Vec<u32>>>(),
+                    s,
+                )
+            } else {
+                let w: Vec<u32> = members.iter().map(|m| m.len() as u32).collect();
+                let order = order_vertices(&g, &w, opts.order);
+                (
+                    recolor(&g, &w, greedy_multi(&g, &w, &order), opts.recolor_passes),
+                    0,
+                )
+            };
+            let _ = size;
+            let mut col = vec![0u32; p.n()];
+            for (gi, m) in members.iter().enumerate() {
+                for (k, &j) in m.iter().enumerate() {
+                    col[j as usize] = colors[gi][k];
+                }
+            }
+            Coloring::compacted(col)
+        }
+    }
+}
+
+/// Independent check: in every row, the colors of its nonzero columns are pairwise distinct.
+/// Returns the first violating `(row, col_a, col_b)`.
+pub fn check_structurally_orthogonal(
+    p: &SparsityPattern,
+    c: &Coloring,
+) -> Result<(), (usize, usize, usize)> {
+    let (row_ptr, row_cols) = p.rows();
+    let mut owner = vec![u32::MAX; c.n_colors];
+    let mut stamp = vec![usize::MAX; c.n_colors];
+    for r in 0..p.n() {
+        for &j in &row_cols[row_ptr[r]..row_ptr[r + 1]] {
+            let col = c.colors[j as usize] as usize;
+            if stamp[col] == r {
+                return Err((r, owner[col] as usize, j as usize));
+            }
+            stamp[col] = r;
+            owner[col] = j;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,228 @@
+//! Element-level AD (spec §6.5), beyond the talk.
+//!
+//! **Tet mode.** For each tetrahedron the model's own kernel `Model::tet_forces` is evaluated with
+//! its 24 local DOFs seeded as `DualSVec64<24>` ($q_k+\varepsilon_k$), which gives the exact 24×24
+//! element tangent $\partial F_e/\partial q_e$ including the volumetric coupling of the tet; it is
+//! scattered into the CSC values through the precomputed slot map (`TetAssembly::scatter_tet`,
+//! $K_r=\sum_e T_e^TK_eT_e$).
+//!
+//! **Law mode** (law-level tangent). The kinematics is linear ($\epsilon=B\,[Q_i;Q_j]$, and
+//! $\epsilon_V=g^Tq_e$), so the facet tangent only needs the derivative of the law:
+//! $$K_f = l_eA_k\,B^T\Big(D_t\,B + \frac{\partial\sigma}{\partial\epsilon_V}\,g^T\Big),\qquad
+//! D_t=\frac{\partial\sigma}{\partial(\epsilon_N,\epsilon_M,\epsilon_L)}$$
+//! with $D_t$ (and $\partial\sigma/\partial\epsilon_V$ when the law uses it) from `FacetLaw::stress`
+//! evaluated with `DualSVec64<3>` (or `<4>`) seeds — the same law code, differentiated in 3 (4)
+//! directions instead of 24. Per facet: one f64 strain, one 3-direction law evaluation and a 12×12
+//! product; the facets of a tet are summed into one 24×24 matrix before the scatter.
+
+use super::forward_ad::eps;
+use super::{EvalCounts, JacobianBackend, JacobianError, check_dims, check_finite};
+use crate::assembly::System;
+use crate::kinematics::{b_matrix, facet_strain};
+use crate::material::{FacetLaw, FacetStrain};
+use crate::model::Model;
+use crate::scalar::Scalar;
+use num_dual::DualSVec64;
+
+/// Which element kernel to differentiate.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ElementMode {
+    /// 24-direction AD of the tet kernel.
+    #[default]
+    Tet,
+    /// Law-level tangent (3 or 4 directions per facet).
+    Law,
+}
+
+/// Element-level AD backend.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ElementAd {
+    pub mode: ElementMode,
+}
+
+/// Scratch of [`ElementAd`]: the full displacement vector.
+#[derive(Debug)]
+pub struct ElementPrepared {
+    u_full: Vec<f64>,
+}
+
+#[inline(always)]
+fn block<T: Scalar>(q: &[T; 24], v: u8) -> [T; 6] {
+    let o = 6 * v as usize;
+    std::array::from_fn(|c| q[o + c])
+}
+
+/// 24×24 tangent of tet `t` by 24-direction AD of the tet kernel.
+pub fn tet_tangent_ad<L: FacetLaw>(
+    model: &Model<L>,
+    t: usize,
+    q: &[f64; 24],
+    hist: &[L::History],
+    ke: &mut [[f64; 24]; 24],
+) {
+    let qd: [DualSVec64<24>; 24] = std::array::from_fn(|k| DualSVec64::from_re(q[k]).derivative(k));
+    let mut fe = [DualSVec64::<24>::from_re(0.0); 24];
+    model.tet_forces(t, &qd, hist, &mut fe);
+    for (row, f) in ke.iter_mut().zip(&fe) {
+        match &f.eps.0 {
+            Some(e) => row.copy_from_slice(e.as_slice()),
+            None => row.fill(0.0),
+        }
+    }
+}
+
+/// Material tangent of facet `k` at strain `e`: `(D_t, ∂σ/∂ε_V)`, by AD of `law.stress`.
+#[inline]
+fn law_tangent<L: FacetLaw>(
+    model: &Model<L>,
+    k: usize,
+    e: &FacetStrain<f64>,
+    hist: &L::History,
+) -> ([[f64; 3]; 3], [f64; 3]) {
+    let mut d = [[0.0; 3]; 3];
+    let mut dv = [0.0; 3];
+    if L::USES_VOLUMETRIC {
+        let s = FacetStrain {
+            n: DualSVec64::<4>::from_re(e.n).derivative(0),
+            m: DualSVec64::<4>::from_re(e.m).derivative(1),
+            l: DualSVec64::<4>::from_re(e.l).derivative(2),
+            v: DualSVec64::<4>::from_re(e.v).derivative(3),
+        };
+        let sig = model.law.stress(&model.consts[k], &s, hist);
+        for r in 0..3 {
+            for c in 0..3 {
+                d[r][c] = eps(&sig[r], c);
+            }
+            dv[r] = eps(&sig[r], 3);
+        }
+    } else {
+        let s = FacetStrain {
+            n: DualSVec64::<3>::from_re(e.n).derivative(0),
+            m: DualSVec64::<3>::from_re(e.m).derivative(1),
+            l: DualSVec64::<3>::from_re(e.l).derivative(2),
+            v: DualSVec64::<3>::from_re(e.v),
+        };
+        let sig = model.law.stress(&model.consts[k], &s, hist);
+        for r in 0..3 {
+            for c in 0..3 {
+                d[r][c] = eps(&sig[r], c);
+            }
+        }
+    }
+    (d, dv)
+}
+
+/// 24×24 tangent of tet `t` from the law-level facet tangents (see the module documentation).
+pub fn tet_tangent_law<L: FacetLaw>(
+    model: &Model<L>,
+    t: usize,
+    q: &[f64; 24],
+    hist: &[L::History],
+    ke: &mut [[f64; 24]; 24],
+) {
+    for row in ke.iter_mut() {
+        row.fill(0.0);
+    }
+    let ev = model.tet_volumetric_strain(t, q);
+    for k in model.tess.tet_facets(t) {
+        let f = &model.tess.facets[k];
+        let (a, b) = (f.local[0], f.local[1]);
+        let e3 = facet_strain(f, &block(q, a), &block(q, b));
+        let e = FacetStrain {
+            n: e3[0],
+            m: e3[1],
+            l: e3[2],
+            v: ev,
+        };
+        let (d, dv) = law_tangent(model, k, &e, &hist[k]);
+        let bm = b_matrix(f);
+        let w = f.length * f.area;
+        // W = w·Bᵀ (3 → 12 facet-local DOFs), DB = D_t B.
+        let mut db = [[0.0; 12]; 3];
+        for r in 0..3 {
+            for c in 0..12 {
+                db[r][c] = d[r][0] * bm[0][c] + d[r][1] * bm[1][c] + d[r][2] * bm[2][c];
+            }
+        }
+        let loc = |i: usize| {
+            if i < 6 {
+                6 * a as usize + i
+            } else {
+                6 * b as usize + i - 6
+            }
+        };
+        for i in 0..12 {
+            let bt = [w * bm[0][i], w * bm[1][i], w * bm[2][i]];
+            let row = &mut ke[loc(i)];
+            for c in 0..12 {
+                row[loc(c)] += bt[0] * db[0][c] + bt[1] * db[1][c] + bt[2] * db[2][c];
+            }
+            if L::USES_VOLUMETRIC {
+                let s = bt[0] * dv[0] + bt[1] * dv[1] + bt[2] * dv[2];
+                let g = &model.vol_grad[t];
+                for (v, gv) in g.iter().enumerate() {
+                    for c in 0..3 {
+                        row[6 * v + c] += s * gv[c];
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl<L: FacetLaw> JacobianBackend<System<L>> for ElementAd {
+    type Prepared = ElementPrepared;
+
+    fn name(&self) -> &'static str {
+        "element_ad"
+    }
+
+    fn prepare(&self, sys: &System<L>) -> Result<ElementPrepared, JacobianError> {
+        Ok(ElementPrepared {
+            u_full: vec![0.0; sys.dofs.n_full()],
+        })
+    }
+
+    fn jacobian_into(
+        &self,
+        prep: &mut ElementPrepared,
+        sys: &System<L>,
+        u: &[f64],
+        lambda: f64,
+        committed: &[L::History],
+        values: &mut [f64],
+    ) -> Result<EvalCounts, JacobianError> {
+        check_dims(sys, u, values)?;
+        let model = &sys.model;
+        if committed.len() != model.n_facets() {
+            return Err(JacobianError::Dimension {
+                what: "histories",
+                expected: model.n_facets(),
+                got: committed.len(),
+            });
+        }
+        sys.expand_into(u, lambda, &mut prep.u_full);
+        values.fill(0.0);
+        let mut ke = [[0.0; 24]; 24];
+        for t in 0..model.n_tets() {
+            let q = model.gather(t, &prep.u_full);
+            match self.mode {
+                ElementMode::Tet => tet_tangent_ad(model, t, &q, committed, &mut ke),
+                ElementMode::Law => tet_tangent_law(model, t, &q, committed, &mut ke),
+            }
+            sys.assembly.scatter_tet(t, &ke, values);
+        }
+        check_finite(values)?;
+        let (colors, evals) = match self.mode {
+            ElementMode::Tet => (24, model.n_tets()),
+            ElementMode::Law => (if L::USES_VOLUMETRIC { 4 } else { 3 }, model.n_facets()),
+        };
+        Ok(EvalCounts {
+            residual_evaluations: 0,
+            passes: 1,
+            colors,
+            directions_per_pass: colors,
+            element_evaluations: evals,
+        })
+    }
+}

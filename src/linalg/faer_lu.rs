@@ -1,0 +1,241 @@
+//! Sparse LU on faer 0.24 with symbolic reuse (spec §6.6).
+//!
+//! `analyze` computes the COLAMD column ordering and the symbolic structure
+//! (`faer::sparse::linalg::lu::factorize_symbolic_lu`) once and sizes one scratch buffer
+//! ([`MemBuffer`]) for both numeric factorization and solves. `factorize` runs only
+//! `SymbolicLu::factorize_numeric_lu` into a persistent `NumericLu` (row pivoting: partial, largest
+//! magnitude). With `reuse_symbolic = false` the symbolic analysis is redone at every factorization
+//! (the "no symbolic reuse" arm of the ablation).
+//!
+//! Allocation: faer's *simplicial* numeric LU writes into the `NumericLu` vectors, which keep their
+//! capacity, so a refactorization of a matrix with the same fill allocates nothing. Its
+//! *supernodal* numeric LU (chosen by faer for larger 3D problems) builds per-supernode work lists
+//! on every call and does allocate; [`LuKind`] selects the variant.
+//!
+//! Singularity: faer reports a structurally missing pivot; a numerically zero pivot yields
+//! infinities in the factors. After each factorization a probe solve with a preallocated vector of
+//! ones detects that (a non-finite probe solution → [`LinearSolveError::Singular`]).
+
+use super::{LinearSolveError, LinearSolver, check_finite};
+use crate::assembly::SparsityPattern;
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::sparse::linalg::lu::{LuSymbolicParams, NumericLu, SymbolicLu, factorize_symbolic_lu};
+use faer::sparse::linalg::{LuError, SupernodalThreshold};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par};
+
+/// Simplicial, supernodal or faer's automatic choice (by estimated flops per nonzero).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LuKind {
+    #[default]
+    Auto,
+    Simplicial,
+    Supernodal,
+}
+
+/// Options of [`FaerLu`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FaerLuOptions {
+    /// Reuse the symbolic analysis across factorizations (false: redo it each time).
+    pub reuse_symbolic: bool,
+    pub kind: LuKind,
+    /// Threads for the numeric factorization (1: sequential).
+    pub threads: usize,
+    /// Probe solve after each factorization to report numerically singular matrices.
+    pub check_singular: bool,
+}
+
+impl Default for FaerLuOptions {
+    fn default() -> Self {
+        Self {
+            reuse_symbolic: true,
+            kind: LuKind::Auto,
+            threads: 1,
+            check_singular: true,
+        }
+    }
+}
+
+/// faer sparse LU behind [`LinearSolver`].
+pub struct FaerLu {
+    opts: FaerLuOptions,
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    symbolic: Option<SymbolicLu<usize>>,
+    numeric: NumericLu<usize, f64>,
+    mem: MemBuffer,
+    mem_req: StackReq,
+    probe: Vec<f64>,
+    factored: bool,
+}
+
+impl std::fmt::Debug for FaerLu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FaerLu")
+            .field("opts", &self.opts)
+            .field("n", &self.n)
+            .field("nnz", &self.row_idx.len())
+            .field("factored", &self.factored)
+            .finish()
+    }
+}
+
+fn backend(e: impl std::fmt::Debug) -> LinearSolveError {
+    LinearSolveError::Backend(format!("{e:?}"))
+}
+
+impl FaerLu {
+    pub fn new(opts: FaerLuOptions) -> Self {
+        Self {
+            opts,
+            n: 0,
+            col_ptr: vec![0],
+            row_idx: Vec::new(),
+            symbolic: None,
+            numeric: NumericLu::new(),
+            mem: MemBuffer::new(StackReq::empty()),
+            mem_req: StackReq::empty(),
+            probe: Vec::new(),
+            factored: false,
+        }
+    }
+
+    pub fn options(&self) -> &FaerLuOptions {
+        &self.opts
+    }
+
+    fn par(&self) -> Par {
+        if self.opts.threads <= 1 {
+            Par::Seq
+        } else {
+            Par::rayon(self.opts.threads)
+        }
+    }
+
+    fn symbolic_ref(&self) -> SymbolicSparseColMatRef<'_, usize> {
+        SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx)
+    }
+
+    /// Symbolic factorization and scratch sizing (the buffer only grows).
+    fn run_symbolic(&mut self) -> Result<(), LinearSolveError> {
+        let threshold = match self.opts.kind {
+            LuKind::Auto => SupernodalThreshold::AUTO,
+            LuKind::Simplicial => SupernodalThreshold::FORCE_SIMPLICIAL,
+            LuKind::Supernodal => SupernodalThreshold::FORCE_SUPERNODAL,
+        };
+        let params = LuSymbolicParams {
+            supernodal_flop_ratio_threshold: threshold,
+            ..Default::default()
+        };
+        let sym = factorize_symbolic_lu(self.symbolic_ref(), params).map_err(backend)?;
+        let par = self.par();
+        let req = StackReq::any_of(&[
+            sym.factorize_numeric_lu_scratch::<f64>(par, Default::default()),
+            sym.solve_in_place_scratch::<f64>(1, par),
+        ]);
+        if req.unaligned_bytes_required() > self.mem_req.unaligned_bytes_required() {
+            self.mem = MemBuffer::try_new(req).map_err(backend)?;
+            self.mem_req = req;
+        }
+        self.symbolic = Some(sym);
+        Ok(())
+    }
+
+    fn solve_raw(&mut self, rhs: &mut [f64]) {
+        let par = self.par();
+        let sym = self.symbolic.as_ref().expect("factored");
+        let lu = faer::sparse::linalg::lu::LuRef::new_unchecked(sym, &self.numeric);
+        let mat = MatMut::from_column_major_slice_mut(rhs, self.n, 1);
+        lu.solve_in_place_with_conj(Conj::No, mat, par, MemStack::new(&mut self.mem));
+    }
+}
+
+impl LinearSolver for FaerLu {
+    fn analyze(&mut self, pattern: &SparsityPattern) -> Result<(), LinearSolveError> {
+        self.n = pattern.n();
+        self.col_ptr.clear();
+        self.col_ptr.extend_from_slice(pattern.col_ptr());
+        self.row_idx.clear();
+        self.row_idx.extend_from_slice(pattern.row_idx());
+        self.probe = vec![1.0; self.n];
+        self.factored = false;
+        self.run_symbolic()
+    }
+
+    fn factorize(&mut self, values: &[f64]) -> Result<(), LinearSolveError> {
+        self.factored = false;
+        if self.symbolic.is_none() {
+            return Err(LinearSolveError::Order("factorize before analyze"));
+        }
+        if values.len() != self.row_idx.len() {
+            return Err(LinearSolveError::Dimension {
+                what: "matrix values",
+                expected: self.row_idx.len(),
+                got: values.len(),
+            });
+        }
+        check_finite("matrix value", values)?;
+        if !self.opts.reuse_symbolic {
+            self.run_symbolic()?;
+        }
+        let par = self.par();
+        let a = SparseColMatRef::new(
+            SymbolicSparseColMatRef::new_checked(
+                self.n,
+                self.n,
+                &self.col_ptr,
+                None,
+                &self.row_idx,
+            ),
+            values,
+        );
+        let sym = self.symbolic.as_ref().expect("analysed");
+        match sym.factorize_numeric_lu(
+            &mut self.numeric,
+            a,
+            par,
+            MemStack::new(&mut self.mem),
+            Default::default(),
+        ) {
+            Ok(_) => {}
+            Err(LuError::SymbolicSingular { index }) => {
+                return Err(LinearSolveError::Singular { step: index });
+            }
+            Err(e) => return Err(backend(e)),
+        }
+        if self.opts.check_singular && self.n > 0 {
+            let mut probe = std::mem::take(&mut self.probe);
+            probe.fill(1.0);
+            self.solve_raw(&mut probe);
+            let bad = probe.iter().position(|x| !x.is_finite());
+            self.probe = probe;
+            if let Some(step) = bad {
+                return Err(LinearSolveError::Singular { step });
+            }
+        }
+        self.factored = true;
+        Ok(())
+    }
+
+    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
+        if !self.factored {
+            return Err(LinearSolveError::Order(
+                "solve before a successful factorize",
+            ));
+        }
+        if rhs.len() != self.n {
+            return Err(LinearSolveError::Dimension {
+                what: "right-hand side",
+                expected: self.n,
+                got: rhs.len(),
+            });
+        }
+        check_finite("right-hand side", rhs)?;
+        self.solve_raw(rhs);
+        if let Some(step) = rhs.iter().position(|x| !x.is_finite()) {
+            return Err(LinearSolveError::Singular { step });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,74 @@
+//! Linear solvers for the tangent systems $K_T\,\delta u = b$ (spec §6.6).
+//!
+//! The pattern is fixed for a whole run, so the solver is split as the pattern is: [`LinearSolver::analyze`]
+//! once (fill-reducing ordering and symbolic factorization), [`LinearSolver::factorize`] every
+//! iteration (numeric values only), [`LinearSolver::solve_in_place`] one or more times per
+//! factorization (the bordered arc-length solve needs two). The tangent is non-symmetric and may be
+//! indefinite on softening branches, hence LU with partial pivoting.
+//!
+//! A singular or non-finite matrix is an error value ([`LinearSolveError`]), never a panic, so the
+//! cut-back logic can match on it.
+
+pub mod dense_lu;
+pub mod faer_lu;
+
+pub use dense_lu::DenseLu;
+pub use faer_lu::{FaerLu, FaerLuOptions, LuKind};
+
+use crate::assembly::SparsityPattern;
+use thiserror::Error;
+
+/// Errors of the linear solvers.
+#[derive(Debug, Error, PartialEq)]
+pub enum LinearSolveError {
+    /// No usable pivot: the matrix is (numerically) singular.
+    #[error("singular matrix: no usable pivot at elimination step {step}")]
+    Singular { step: usize },
+    /// A matrix or right-hand-side entry is NaN or infinite.
+    #[error("non-finite {what} at index {index}")]
+    NonFinite { what: &'static str, index: usize },
+    #[error("dimension mismatch in {what}: expected {expected}, got {got}")]
+    Dimension {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    /// `factorize` before `analyze`, or `solve_in_place` before `factorize`.
+    #[error("solver used out of order: {0}")]
+    Order(&'static str),
+    /// An error reported by the sparse backend (e.g. out of memory).
+    #[error("sparse LU backend: {0}")]
+    Backend(String),
+}
+
+/// Analyze once, factorize every iteration, solve in place.
+pub trait LinearSolver {
+    /// Symbolic analysis of the (fixed) pattern.
+    fn analyze(&mut self, pattern: &SparsityPattern) -> Result<(), LinearSolveError>;
+    /// Numeric factorization of the matrix with CSC `values` in the analysed pattern.
+    fn factorize(&mut self, values: &[f64]) -> Result<(), LinearSolveError>;
+    /// Overwrites `rhs` with $A^{-1}$ `rhs`.
+    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError>;
+}
+
+/// Index of the first non-finite entry, as an error.
+pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<(), LinearSolveError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(LinearSolveError::NonFinite { what, index }),
+        None => Ok(()),
+    }
+}
+
+/// $\|Ax-b\|_2/\|b\|_2$ for a CSC matrix.
+pub fn relative_residual(p: &SparsityPattern, values: &[f64], x: &[f64], b: &[f64]) -> f64 {
+    let mut ax = vec![0.0; p.n()];
+    p.mul_vec(values, x, &mut ax);
+    let num: f64 = ax
+        .iter()
+        .zip(b)
+        .map(|(a, b)| (a - b) * (a - b))
+        .sum::<f64>()
+        .sqrt();
+    let den: f64 = b.iter().map(|b| b * b).sum::<f64>().sqrt();
+    if den > 0.0 { num / den } else { num }
+}

@@ -1,0 +1,191 @@
+//! One conformance suite for every Jacobian backend (spec §6, §10 item 7): on elastic, damaged and
+//! transition states, the AD backends agree with `element_ad` to 1e-10 and `fd` to 1e-4
+//! (column-scaled maximum difference, `ldpm::jacobian::max_rel_diff`).
+//!
+//! Tolerances. AD is exact up to round-off: each entry is a sum of ≲ 100 facet contributions whose
+//! magnitudes are bounded by the largest entry of its column, so the accumulated error is a few
+//! hundred ulps, ≪ 1e-10. Forward differences have truncation error ~ h·|R''|/|R'| with
+//! h = √ε·max(|u_j|, u_typ) ≈ 1.5e-8·|u|, and round-off ~ ε·|R|/h ≈ 1e-8 relative; on a softening
+//! exponential the curvature factor is at most ~10² here, so 1e-4 leaves a margin (a facet within h
+//! of a branch kink would break this, which the random states make improbable).
+
+use ldpm::assembly::{Residual, System};
+use ldpm::jacobian::state::{bottom_face_nodes, fixed_nodes_map, scaled_state};
+use ldpm::jacobian::{
+    ColoredAd, ColoringOptions, ElementAd, ElementMode, FiniteDiff, ForwardAd, JacobianBackend,
+    Order, Scheme, max_rel_diff,
+};
+use ldpm::lattice::block_lattice;
+use ldpm::material::{Elastic, FacetLaw};
+use ldpm::model::Model;
+
+fn system<L: FacetLaw>(law: L, cells: [usize; 3], seed: u64) -> System<L> {
+    let tess = block_lattice(
+        cells,
+        [
+            10.0 * cells[0] as f64,
+            10.0 * cells[1] as f64,
+            10.0 * cells[2] as f64,
+        ],
+        0.15,
+        seed,
+    )
+    .unwrap();
+    let fixed = bottom_face_nodes(&tess.mesh);
+    let dofs = fixed_nodes_map(tess.n_nodes(), &fixed);
+    System::new(Model::new(tess, law).unwrap(), dofs).unwrap()
+}
+
+/// A named state: (name, reduced unknowns, committed histories).
+type State<H> = (&'static str, Vec<f64>, Vec<H>);
+
+fn states<L: FacetLaw>(sys: &System<L>) -> Vec<State<L::History>> {
+    let m = &sys.model;
+    let virgin = m.initial_history();
+    // Elastic: largest facet at half its elastic limit.
+    let elastic = scaled_state(sys, 11, 0.5);
+    // Transition: largest facet just beyond its limit (where the transition curve acts).
+    let transition = scaled_state(sys, 12, 1.05);
+    // Damaged: commit the histories of a state 3× beyond the limit, then evaluate while unloading.
+    let loaded = scaled_state(sys, 13, 3.0);
+    let mut u = vec![0.0; sys.dofs.n_full()];
+    sys.expand_into(&loaded, 0.0, &mut u);
+    let mut committed = virgin.clone();
+    m.update_histories(&u, &virgin, &mut committed);
+    let unloading: Vec<f64> = loaded.iter().map(|x| 0.6 * x).collect();
+    vec![
+        ("elastic", elastic, virgin.clone()),
+        ("transition", transition, virgin),
+        ("damaged", unloading, committed),
+    ]
+}
+
+fn jac<R: Residual, B: JacobianBackend<R>>(
+    b: &B,
+    sys: &R,
+    u: &[f64],
+    h: &[R::History],
+) -> (Vec<f64>, ldpm::jacobian::EvalCounts) {
+    let mut prep = b.prepare(sys).unwrap();
+    let mut v = vec![f64::NAN; sys.pattern().nnz()];
+    let c = b.jacobian_into(&mut prep, sys, u, 0.0, h, &mut v).unwrap();
+    // A second call on the same prepared scratch must give the same values (no stale seeds).
+    let mut v2 = vec![f64::NAN; sys.pattern().nnz()];
+    b.jacobian_into(&mut prep, sys, u, 0.0, h, &mut v2).unwrap();
+    assert_eq!(v, v2, "{}: repeated evaluation differs", b.name());
+    (v, c)
+}
+
+fn conformance<L: FacetLaw>(law: L) {
+    let sys = system(law, [3, 3, 3], 5);
+    let p = sys.pattern();
+    let n = sys.n_unknowns();
+    for (name, u, h) in states(&sys) {
+        let (reference, ce) = jac(
+            &ElementAd {
+                mode: ElementMode::Tet,
+            },
+            &sys,
+            &u,
+            &h,
+        );
+        assert_eq!(ce.element_evaluations, sys.model.n_tets());
+        assert!(reference.iter().any(|&v| v != 0.0));
+        let check = |what: &str, v: &[f64], tol: f64| {
+            let d = max_rel_diff(p, v, &reference);
+            assert!(
+                d <= tol,
+                "{name}: {what} differs from element_ad by {d:e} (tolerance {tol:e})"
+            );
+        };
+        let (v, _) = jac(
+            &ElementAd {
+                mode: ElementMode::Law,
+            },
+            &sys,
+            &u,
+            &h,
+        );
+        check("element_ad law-level", &v, 1e-10);
+        let (v, c) = jac(&ForwardAd::<1>, &sys, &u, &h);
+        check("ad K=1", &v, 1e-10);
+        assert_eq!(c.passes, n);
+        let (v, c) = jac(&ForwardAd::<8>, &sys, &u, &h);
+        check("ad K=8", &v, 1e-10);
+        assert_eq!(c.passes, n.div_ceil(8));
+        for (scheme, order) in [
+            (Scheme::Columns, Order::LargestFirst),
+            (Scheme::Multi, Order::SmallestLast),
+            (Scheme::Blocks, Order::Dsatur),
+        ] {
+            let b = ColoredAd::<8> {
+                coloring: ColoringOptions {
+                    scheme,
+                    order,
+                    recolor_passes: 4,
+                },
+            };
+            let (v, c) = jac(&b, &sys, &u, &h);
+            check(&format!("colored_ad {scheme:?}/{order:?}"), &v, 1e-10);
+            assert_eq!(c.passes, c.colors.div_ceil(8));
+            assert!(c.colors >= p.max_row_nnz() && c.colors < n);
+        }
+        let (v, c) = jac(&FiniteDiff::default(), &sys, &u, &h);
+        check("fd", &v, 1e-4);
+        assert_eq!(c.residual_evaluations, n + 1);
+    }
+}
+
+#[test]
+fn all_backends_agree_elastic_law() {
+    conformance(Elastic::new(40_000.0, 0.25).unwrap());
+}
+
+#[test]
+fn element_tangent_matches_analytic_elastic_stiffness() {
+    // For the elastic law the reduced tangent is the analytic Σ l_e A_k Bᵀ D B (spec §2.4),
+    // assembled here independently of the slot map through dense DOF indexing.
+    let sys = system(Elastic::new(40_000.0, 0.25).unwrap(), [2, 2, 2], 9);
+    let m = &sys.model;
+    let n_full = m.n_dofs();
+    let mut k_full = vec![vec![0.0; n_full]; n_full];
+    let d = [
+        [40_000.0, 0.0, 0.0],
+        [0.0, 10_000.0, 0.0],
+        [0.0, 0.0, 10_000.0],
+    ];
+    for f in &m.tess.facets {
+        let kf = ldpm::kinematics::facet_stiffness(f, &d);
+        let dofs: Vec<usize> = (0..12)
+            .map(|a| {
+                if a < 6 {
+                    6 * f.i as usize + a
+                } else {
+                    6 * f.j as usize + a - 6
+                }
+            })
+            .collect();
+        for a in 0..12 {
+            for b in 0..12 {
+                k_full[dofs[a]][dofs[b]] += kf[a][b];
+            }
+        }
+    }
+    let u = vec![0.0; sys.n_unknowns()];
+    let (v, _) = jac(&ElementAd::default(), &sys, &u, &m.initial_history());
+    let dense = sys.pattern().to_dense(&v);
+    let scale = k_full.iter().flatten().fold(0.0f64, |a, b| a.max(b.abs()));
+    for r in 0..sys.n_unknowns() {
+        for s in 0..sys.n_unknowns() {
+            let (dr, ds) = (
+                sys.dofs.full_of_reduced(r).unwrap(),
+                sys.dofs.full_of_reduced(s).unwrap(),
+            );
+            // Round-off of sums of ~50 terms of size ≤ scale.
+            assert!(
+                (dense[r][s] - k_full[dr][ds]).abs() <= 1e-12 * scale,
+                "entry ({r},{s})"
+            );
+        }
+    }
+}
