@@ -13,8 +13,13 @@
 //! on every call and does allocate; [`LuKind`] selects the variant.
 //!
 //! Singularity: faer reports a structurally missing pivot; a numerically zero pivot yields
-//! infinities in the factors. After each factorization a probe solve with a preallocated vector of
-//! ones detects that (a non-finite probe solution → [`LinearSolveError::Singular`]).
+//! infinities or, after round-off, a tiny pivot. After each factorization one probe solve
+//! $Ax=b$ with a preallocated pseudo-random $b\in[1,2]^n$ gives the condition estimate
+//! $\hat\kappa=\|A\|_1\|x\|_\infty/\|b\|_\infty\le\kappa_1(A)$ (up to a factor $n$); a non-finite $x$ or
+//! $1/\hat\kappa\le$ `singular_rcond` (default $\varepsilon_{mach}$: no correct digit left in a
+//! double-precision solution) is reported as [`LinearSolveError::Singular`] or
+//! [`LinearSolveError::NearlySingular`]. The probe costs one
+//! solve (a few per cent of a numeric factorization).
 
 use super::{LinearSolveError, LinearSolver, check_finite};
 use crate::assembly::SparsityPattern;
@@ -34,7 +39,7 @@ pub enum LuKind {
 }
 
 /// Options of [`FaerLu`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FaerLuOptions {
     /// Reuse the symbolic analysis across factorizations (false: redo it each time).
     pub reuse_symbolic: bool,
@@ -43,6 +48,8 @@ pub struct FaerLuOptions {
     pub threads: usize,
     /// Probe solve after each factorization to report numerically singular matrices.
     pub check_singular: bool,
+    /// Reciprocal condition estimate at or below which the matrix counts as singular.
+    pub singular_rcond: f64,
 }
 
 impl Default for FaerLuOptions {
@@ -52,6 +59,7 @@ impl Default for FaerLuOptions {
             kind: LuKind::Auto,
             threads: 1,
             check_singular: true,
+            singular_rcond: f64::EPSILON,
         }
     }
 }
@@ -67,6 +75,7 @@ pub struct FaerLu {
     mem: MemBuffer,
     mem_req: StackReq,
     probe: Vec<f64>,
+    probe_rhs: Vec<f64>,
     factored: bool,
 }
 
@@ -97,6 +106,7 @@ impl FaerLu {
             mem: MemBuffer::new(StackReq::empty()),
             mem_req: StackReq::empty(),
             probe: Vec::new(),
+            probe_rhs: Vec::new(),
             factored: false,
         }
     }
@@ -159,6 +169,9 @@ impl LinearSolver for FaerLu {
         self.row_idx.clear();
         self.row_idx.extend_from_slice(pattern.row_idx());
         self.probe = vec![1.0; self.n];
+        self.probe_rhs = (0..self.n)
+            .map(|i| 1.0 + ((i as f64 * 0.618_033_988_749_895).fract()))
+            .collect();
         self.factored = false;
         self.run_symbolic()
     }
@@ -206,12 +219,28 @@ impl LinearSolver for FaerLu {
         }
         if self.opts.check_singular && self.n > 0 {
             let mut probe = std::mem::take(&mut self.probe);
-            probe.fill(1.0);
+            probe.copy_from_slice(&self.probe_rhs);
             self.solve_raw(&mut probe);
             let bad = probe.iter().position(|x| !x.is_finite());
+            let xmax = probe.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             self.probe = probe;
             if let Some(step) = bad {
                 return Err(LinearSolveError::Singular { step });
+            }
+            // ‖A‖₁: largest column sum of |a_ij|; ‖b‖∞ ≤ 2.
+            let mut a1 = 0.0f64;
+            for j in 0..self.n {
+                a1 = a1.max(
+                    values[self.col_ptr[j]..self.col_ptr[j + 1]]
+                        .iter()
+                        .map(|v| v.abs())
+                        .sum(),
+                );
+            }
+            let bmax = self.probe_rhs.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let kappa = a1 * xmax / bmax;
+            if !(1.0 / kappa > self.opts.singular_rcond) {
+                return Err(LinearSolveError::NearlySingular { rcond: 1.0 / kappa });
             }
         }
         self.factored = true;

@@ -24,6 +24,10 @@ pub enum LinearSolveError {
     /// No usable pivot: the matrix is (numerically) singular.
     #[error("singular matrix: no usable pivot at elimination step {step}")]
     Singular { step: usize },
+    /// The factorization completed but the reciprocal condition estimate is at or below the
+    /// threshold: the solution would carry no correct digit.
+    #[error("numerically singular matrix: reciprocal condition estimate {rcond:e}")]
+    NearlySingular { rcond: f64 },
     /// A matrix or right-hand-side entry is NaN or infinite.
     #[error("non-finite {what} at index {index}")]
     NonFinite { what: &'static str, index: usize },
@@ -49,6 +53,13 @@ pub trait LinearSolver {
     fn factorize(&mut self, values: &[f64]) -> Result<(), LinearSolveError>;
     /// Overwrites `rhs` with $A^{-1}$ `rhs`.
     fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError>;
+}
+
+impl LinearSolveError {
+    /// Whether the error says the matrix is (numerically) singular.
+    pub fn is_singular(&self) -> bool {
+        matches!(self, Self::Singular { .. } | Self::NearlySingular { .. })
+    }
 }
 
 /// Index of the first non-finite entry, as an error.
