@@ -58,4 +58,10 @@ pub enum ModelError {
     Constraint { index: usize, reason: String },
     #[error("sparsity pattern: {0}")]
     Pattern(String),
+    #[error("{what} did not converge in {iterations} iterations (relative residual {residual:e})")]
+    NotConverged {
+        what: &'static str,
+        iterations: usize,
+        residual: f64,
+    },
 }

@@ -12,6 +12,7 @@
 //! - [`material`]: facet constitutive laws (spec §3–4);
 //! - [`model`]: the internal force vector assembled over tetrahedra;
 //! - [`lattice`]: small structured lattices for examples and tests;
+//! - [`uniaxial`]: uniaxial elastic compression of a box lattice (apparent E and ν);
 //! - [`assembly`]: DOF map, tangent sparsity pattern, tet → CSC slot map, reduced residual (spec §5.1, §6.3);
 //! - [`jacobian`]: finite differences, plain/colored forward AD, element AD, coloring (spec §6.1–6.5);
 //! - [`linalg`]: sparse LU with symbolic reuse, dense LU (spec §6.6).
@@ -37,6 +38,7 @@ pub mod mesh;
 pub mod model;
 pub mod scalar;
 pub mod tessellation;
+pub mod uniaxial;
 
 pub use error::{MaterialError, MeshError, ModelError};
 pub use material::{FacetLaw, FacetStrain};
