@@ -17,11 +17,12 @@ fn all_options() -> Vec<ColoringOptions> {
     let mut v = Vec::new();
     for scheme in Scheme::ALL {
         for order in Order::ALL {
-            for recolor_passes in [0, 6] {
+            for (recolor_passes, tabu_iterations) in [(0, 0), (6, 0), (0, 3000)] {
                 v.push(ColoringOptions {
                     scheme,
                     order,
                     recolor_passes,
+                    tabu_iterations,
                 });
             }
         }
@@ -113,6 +114,7 @@ fn recoloring_never_increases_colors() {
                     scheme,
                     order,
                     recolor_passes: 0,
+                    ..Default::default()
                 },
             )
             .n_colors;
@@ -122,6 +124,7 @@ fn recoloring_never_increases_colors() {
                     scheme,
                     order,
                     recolor_passes: 10,
+                    ..Default::default()
                 },
             )
             .n_colors;

@@ -123,6 +123,7 @@ fn conformance<L: FacetLaw>(law: L) {
                     scheme,
                     order,
                     recolor_passes: 4,
+                    tabu_iterations: 2000,
                 },
             };
             let (v, c) = jac(&b, &sys, &u, &h);

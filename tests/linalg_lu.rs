@@ -253,3 +253,26 @@ fn singular_and_non_finite_matrices_are_errors() {
         Err(LinearSolveError::Dimension { .. })
     ));
 }
+
+#[test]
+fn matrix_market_round_trip_is_exact() {
+    let (p, v) = tangent([2, 2, 2]);
+    let dir = std::env::temp_dir().join(format!("ldpm_mtx_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("a.mtx");
+    ldpm::linalg::write_matrix_market(&f, &p, &v, "test matrix").unwrap();
+    let (p2, v2) = ldpm::linalg::read_matrix_market(&f).unwrap();
+    assert_eq!(p, p2);
+    // 17 significant digits round-trip every f64 exactly.
+    assert_eq!(v, v2);
+    std::fs::write(
+        &f,
+        "%%MatrixMarket matrix coordinate real general\n2 2 1\n3 1 1.0\n",
+    )
+    .unwrap();
+    let e = ldpm::linalg::read_matrix_market(&f)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 3") && e.contains("outside"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}

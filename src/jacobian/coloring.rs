@@ -22,6 +22,7 @@
 //!   its neighbours' (never worse than `Blocks` for the same order, often better on irregular
 //!   lattices because the DOF colors of different nodes may interleave).
 
+use super::tabu::tabu_reduce;
 use crate::assembly::SparsityPattern;
 
 /// Vertex orders for greedy coloring.
@@ -92,6 +93,9 @@ pub struct ColoringOptions {
     pub order: Order,
     /// Iterated-greedy recoloring passes after the first greedy coloring (0: none).
     pub recolor_passes: usize,
+    /// Tabu-search iterations spent removing colors afterwards (0: none; `Columns` and `Blocks`
+    /// schemes only — see [`super::tabu`]).
+    pub tabu_iterations: usize,
 }
 
 impl Default for ColoringOptions {
@@ -101,6 +105,7 @@ impl Default for ColoringOptions {
             scheme: Scheme::Columns,
             order: Order::LargestFirst,
             recolor_passes: 0,
+            tabu_iterations: 0,
         }
     }
 }
@@ -522,31 +527,36 @@ pub fn color_columns(p: &SparsityPattern, opts: &ColoringOptions) -> Coloring {
             let w = vec![1u32; g.n()];
             let order = order_vertices(&g, &w, opts.order);
             let c = recolor(&g, &w, greedy_multi(&g, &w, &order), opts.recolor_passes);
-            Coloring::compacted(c.into_iter().map(|c| c[0]).collect())
+            let c: Vec<u32> = c.into_iter().map(|c| c[0]).collect();
+            let c = if opts.tabu_iterations > 0 {
+                tabu_reduce(&g, c, opts.tabu_iterations, 1)
+            } else {
+                c
+            };
+            Coloring::compacted(c)
         }
         Scheme::Blocks | Scheme::Multi => {
             let (group, members) = indistinguishable_groups(p);
             let g = quotient_graph(p, &group, &members);
-            let (colors, size) = if opts.scheme == Scheme::Blocks {
+            let colors: Vec<Vec<u32>> = if opts.scheme == Scheme::Blocks {
                 let w = vec![1u32; g.n()];
                 let order = order_vertices(&g, &w, opts.order);
                 let c = recolor(&g, &w, greedy_multi(&g, &w, &order), opts.recolor_passes);
+                let c: Vec<u32> = c.into_iter().map(|c| c[0]).collect();
+                let c = if opts.tabu_iterations > 0 {
+                    tabu_reduce(&g, c, opts.tabu_iterations, 1)
+                } else {
+                    c
+                };
                 let s = members.iter().map(Vec::len).max().unwrap_or(1) as u32;
-                (
-                    c.into_iter()
-                        .map(|c| (0..s).map(|k| s * c[0] + k).collect())
-                        .collect::<Vec<Vec<u32>>>(),
-                    s,
-                )
+                c.into_iter()
+                    .map(|c| (0..s).map(|k| s * c + k).collect())
+                    .collect()
             } else {
                 let w: Vec<u32> = members.iter().map(|m| m.len() as u32).collect();
                 let order = order_vertices(&g, &w, opts.order);
-                (
-                    recolor(&g, &w, greedy_multi(&g, &w, &order), opts.recolor_passes),
-                    0,
-                )
+                recolor(&g, &w, greedy_multi(&g, &w, &order), opts.recolor_passes)
             };
-            let _ = size;
             let mut col = vec![0u32; p.n()];
             for (gi, m) in members.iter().enumerate() {
                 for (k, &j) in m.iter().enumerate() {

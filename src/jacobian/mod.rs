@@ -20,6 +20,7 @@ pub mod element_ad;
 pub mod fd;
 pub mod forward_ad;
 pub mod state;
+pub mod tabu;
 
 pub use colored_ad::ColoredAd;
 pub use coloring::{

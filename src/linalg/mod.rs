@@ -11,9 +11,11 @@
 
 pub mod dense_lu;
 pub mod faer_lu;
+pub mod matrix_market;
 
 pub use dense_lu::DenseLu;
 pub use faer_lu::{FaerLu, FaerLuOptions, LuKind};
+pub use matrix_market::{read_matrix_market, write_matrix_market};
 
 use crate::assembly::SparsityPattern;
 use thiserror::Error;
