@@ -5,7 +5,8 @@
 //! Run: `cargo run --release --example jacobian_speed [-- CELLS...]` (default cells 9 15 21 →
 //! 1,000 / 4,096 / 10,648 nodes). `fd` and `ad` are timed in full on the smallest lattice and, on
 //! larger ones, as (time of one pass, measured over a sample) × (number of passes); the table says
-//! which.
+//! which. With `LDPM_MTX_DIR=DIR` the element-AD tangent is also written to
+//! `DIR/jacobian_NODES.mtx` (for `paper/tools/splu_compare.py`).
 
 use ldpm::assembly::{Residual, System};
 use ldpm::jacobian::state::{bottom_face_nodes, fixed_nodes_map, scaled_state};
@@ -33,11 +34,9 @@ fn time(reps: usize, mut f: impl FnMut()) -> f64 {
 
 fn run<L: FacetLaw>(
     law: L,
-    cells: usize,
+    tess: ldpm::Tessellation,
     full_global: bool,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let size = 10.0 * cells as f64;
-    let tess = block_lattice([cells; 3], [size; 3], 0.2, 1)?;
     let fixed = bottom_face_nodes(&tess.mesh);
     let dofs = fixed_nodes_map(tess.n_nodes(), &fixed);
     let (nodes, tets, facets) = (tess.n_nodes(), tess.n_tets(), tess.n_facets());
@@ -206,11 +205,16 @@ fn run<L: FacetLaw>(
         );
     }
 
+    if let Ok(dir) = std::env::var("LDPM_MTX_DIR") {
+        let f = std::path::Path::new(&dir).join(format!("jacobian_{nodes}.mtx"));
+        ldpm::linalg::write_matrix_market(&f, sys.pattern(), &reference, "element_ad tangent")?;
+        println!("wrote {}", f.display());
+    }
     // LU of the tangent.
     println!("\n| LU | symbolic s | numeric s | numeric s (symbolic redone) | solve s |");
     println!("|---|---|---|---|---|");
     for kind in [LuKind::Auto, LuKind::Supernodal, LuKind::Simplicial] {
-        if kind == LuKind::Simplicial && nodes > 5000 {
+        if kind == LuKind::Simplicial && nodes > 2000 {
             continue;
         }
         let mut lu = FaerLu::new(FaerLuOptions {
@@ -238,17 +242,32 @@ fn run<L: FacetLaw>(
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<usize> = std::env::args()
-        .skip(1)
-        .map(|a| a.parse())
-        .collect::<Result<_, _>>()?;
-    let cells = if args.is_empty() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let law = || Elastic::new(40_000.0, 0.25);
+    if args.first().map(String::as_str) == Some("mesh") {
+        // Meshes written by `ldpm mesh` (nodes.csv, tets.csv), in the order given.
+        for (i, d) in args[1..].iter().enumerate() {
+            let d = std::path::Path::new(d);
+            let mesh = ldpm::mesh::TetMesh::read_csv(&d.join("nodes.csv"), &d.join("tets.csv"))?;
+            let tess = ldpm::Tessellation::new(mesh, &ldpm::TessellationOptions::default())?;
+            run(law()?, tess, i == 0 && tess_small(&args[1..]))?;
+        }
+        return Ok(());
+    }
+    let cells: Vec<usize> = args.iter().map(|a| a.parse()).collect::<Result<_, _>>()?;
+    let cells = if cells.is_empty() {
         vec![9, 15, 21]
     } else {
-        args
+        cells
     };
     for (i, &c) in cells.iter().enumerate() {
-        run(Elastic::new(40_000.0, 0.25)?, c, i == 0)?;
+        let tess = block_lattice([c; 3], [10.0 * c as f64; 3], 0.2, 1)?;
+        run(law()?, tess, i == 0)?;
     }
     Ok(())
+}
+
+/// Full global FD/AD Jacobians only on the first (smallest) mesh.
+fn tess_small(_dirs: &[String]) -> bool {
+    true
 }

@@ -60,13 +60,35 @@ pub fn tet_tangent_ad<L: FacetLaw>(
     hist: &[L::History],
     ke: &mut [[f64; 24]; 24],
 ) {
-    let qd: [DualSVec64<24>; 24] = std::array::from_fn(|k| DualSVec64::from_re(q[k]).derivative(k));
-    let mut fe = [DualSVec64::<24>::from_re(0.0); 24];
+    tet_tangent_chunk::<L, 8>(model, t, q, hist, ke, 0);
+    tet_tangent_chunk::<L, 8>(model, t, q, hist, ke, 8);
+    tet_tangent_chunk::<L, 8>(model, t, q, hist, ke, 16);
+}
+
+/// Columns `c0..c0+C` of the tet tangent: the tet kernel with `C` local DOFs seeded.
+#[inline]
+fn tet_tangent_chunk<L: FacetLaw, const C: usize>(
+    model: &Model<L>,
+    t: usize,
+    q: &[f64; 24],
+    hist: &[L::History],
+    ke: &mut [[f64; 24]; 24],
+    c0: usize,
+) {
+    let qd: [DualSVec64<C>; 24] = std::array::from_fn(|k| {
+        let x = DualSVec64::from_re(q[k]);
+        if (c0..c0 + C).contains(&k) {
+            x.derivative(k - c0)
+        } else {
+            x
+        }
+    });
+    let mut fe = [DualSVec64::<C>::from_re(0.0); 24];
     model.tet_forces(t, &qd, hist, &mut fe);
     for (row, f) in ke.iter_mut().zip(&fe) {
         match &f.eps.0 {
-            Some(e) => row.copy_from_slice(e.as_slice()),
-            None => row.fill(0.0),
+            Some(e) => row[c0..c0 + C].copy_from_slice(e.as_slice()),
+            None => row[c0..c0 + C].fill(0.0),
         }
     }
 }
