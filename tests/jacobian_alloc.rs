@@ -1,0 +1,113 @@
+//! "Structure once, values many": after `prepare`, a Jacobian evaluation allocates nothing, for
+//! every backend (counted by a per-thread counting global allocator).
+
+use ldpm::assembly::{Residual, System};
+use ldpm::jacobian::state::{bottom_face_nodes, fixed_nodes_map, scaled_state};
+use ldpm::jacobian::{
+    ColoredAd, ColoringOptions, ElementAd, ElementMode, FiniteDiff, ForwardAd, JacobianBackend,
+    Order, Scheme,
+};
+use ldpm::lattice::block_lattice;
+use ldpm::material::Elastic;
+use ldpm::model::Model;
+use std::alloc::{GlobalAlloc, Layout, System as SysAlloc};
+use std::cell::Cell;
+
+struct Counting;
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        if COUNTING.with(|c| c.get()) {
+            COUNT.with(|c| c.set(c.get() + 1));
+        }
+        unsafe { SysAlloc.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { SysAlloc.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        if COUNTING.with(|c| c.get()) {
+            COUNT.with(|c| c.set(c.get() + 1));
+        }
+        unsafe { SysAlloc.realloc(p, l, n) }
+    }
+}
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations<R: Residual, B: JacobianBackend<R>>(
+    b: &B,
+    sys: &R,
+    u: &[f64],
+    h: &[R::History],
+) -> usize {
+    let mut prep = b.prepare(sys).unwrap();
+    let mut v = vec![0.0; sys.pattern().nnz()];
+    b.jacobian_into(&mut prep, sys, u, 0.0, h, &mut v).unwrap();
+    COUNT.with(|c| c.set(0));
+    COUNTING.with(|c| c.set(true));
+    b.jacobian_into(&mut prep, sys, u, 0.0, h, &mut v).unwrap();
+    COUNTING.with(|c| c.set(false));
+    COUNT.with(|c| c.get())
+}
+
+#[test]
+fn jacobian_evaluation_allocates_nothing() {
+    let tess = block_lattice([2, 2, 2], [20.0; 3], 0.15, 2).unwrap();
+    let dofs = fixed_nodes_map(tess.n_nodes(), &bottom_face_nodes(&tess.mesh));
+    let sys = System::new(
+        Model::new(tess, Elastic::new(40_000.0, 0.25).unwrap()).unwrap(),
+        dofs,
+    )
+    .unwrap();
+    let u = scaled_state(&sys, 4, 0.5);
+    let h = sys.model.initial_history();
+    let coloring = ColoringOptions {
+        scheme: Scheme::Blocks,
+        order: Order::Dsatur,
+        ..Default::default()
+    };
+    let counts = [
+        ("fd", allocations(&FiniteDiff::default(), &sys, &u, &h)),
+        ("ad", allocations(&ForwardAd::<8>, &sys, &u, &h)),
+        (
+            "colored_ad",
+            allocations(&ColoredAd::<8> { coloring }, &sys, &u, &h),
+        ),
+        (
+            "element_ad tet",
+            allocations(
+                &ElementAd {
+                    mode: ElementMode::Tet,
+                },
+                &sys,
+                &u,
+                &h,
+            ),
+        ),
+        (
+            "element_ad law",
+            allocations(
+                &ElementAd {
+                    mode: ElementMode::Law,
+                },
+                &sys,
+                &u,
+                &h,
+            ),
+        ),
+    ];
+    // The counter itself sees allocations of this thread.
+    COUNT.with(|c| c.set(0));
+    COUNTING.with(|c| c.set(true));
+    let v = std::hint::black_box(vec![1u8; 16]);
+    COUNTING.with(|c| c.set(false));
+    drop(v);
+    assert_eq!(COUNT.with(|c| c.get()), 1);
+    for (name, n) in counts {
+        assert_eq!(n, 0, "{name}: {n} allocations in one Jacobian");
+    }
+}
