@@ -13,6 +13,26 @@
 //! Protocol: [`JacobianBackend::prepare`] runs once per pattern (coloring, seeds, decompression maps,
 //! scratch buffers); [`JacobianBackend::jacobian_into`] runs every iteration, writes the CSC values of
 //! the pattern and allocates nothing. It returns [`EvalCounts`] for the ablation tables.
+//!
+//! ```
+//! use ldpm::assembly::{Residual, System};
+//! use ldpm::jacobian::state::{bottom_face_nodes, fixed_nodes_map, scaled_state};
+//! use ldpm::jacobian::{ColoredAd, ColoringOptions, ElementAd, JacobianBackend, max_rel_diff};
+//! use ldpm::{lattice::block_lattice, material::Elastic, model::Model};
+//!
+//! let tess = block_lattice([2, 2, 2], [20.0; 3], 0.1, 1).unwrap();
+//! let dofs = fixed_nodes_map(tess.n_nodes(), &bottom_face_nodes(&tess.mesh));
+//! let sys = System::new(Model::new(tess, Elastic::new(40e3, 0.25).unwrap()).unwrap(), dofs).unwrap();
+//! let (u, h) = (scaled_state(&sys, 1, 0.5), sys.model.initial_history());
+//! let (mut a, mut b) = (vec![0.0; sys.pattern().nnz()], vec![0.0; sys.pattern().nnz()]);
+//! let colored = ColoredAd::<8> { coloring: ColoringOptions::default() };
+//! let mut prep = colored.prepare(&sys).unwrap(); // coloring, seeds, gather: once
+//! let counts = colored.jacobian_into(&mut prep, &sys, &u, 0.0, &h, &mut a).unwrap();
+//! assert!(counts.colors >= sys.pattern().max_row_nnz());
+//! let el = ElementAd::default();
+//! el.jacobian_into(&mut el.prepare(&sys).unwrap(), &sys, &u, 0.0, &h, &mut b).unwrap();
+//! assert!(max_rel_diff(sys.pattern(), &a, &b) < 1e-12);
+//! ```
 
 pub mod colored_ad;
 pub mod coloring;

@@ -86,7 +86,7 @@ pub struct Args {
     #[arg(long, default_value_t = 8)]
     pub chunk: usize,
     /// Element kernel of `element_ad`.
-    #[arg(long, value_enum, default_value_t = Mode::Law)]
+    #[arg(long, value_enum, default_value_t = Mode::Tet)]
     pub element_mode: Mode,
     /// Seed of the random state (default: the scene's seed).
     #[arg(long)]
