@@ -93,6 +93,7 @@ fn conformance<L: FacetLaw>(law: L) {
         assert!(reference.iter().any(|&v| v != 0.0));
         let check = |what: &str, v: &[f64], tol: f64| {
             let d = max_rel_diff(p, v, &reference);
+            eprintln!("{} {name}: {what}: {d:.1e}", sys.model.law.name());
             assert!(
                 d <= tol,
                 "{name}: {what} differs from element_ad by {d:e} (tolerance {tol:e})"
@@ -135,6 +136,109 @@ fn conformance<L: FacetLaw>(law: L) {
         check("fd", &v, 1e-4);
         assert_eq!(c.residual_evaluations, n + 1);
     }
+}
+
+/// A small damage law used only to exercise the backends on nonlinear, history-dependent and
+/// (optionally) volumetric responses: effective strain $\epsilon=\sqrt{\epsilon_N^2+\alpha\epsilon_T^2}$,
+/// $\kappa=\max(\kappa^c,\epsilon)$, damage $\omega=1-(\epsilon_0/\kappa)\,e^{-(\kappa-\epsilon_0)/\epsilon_f}$
+/// beyond $\epsilon_0$, $\sigma=(1-\omega)D\epsilon$, plus $\sigma_N \mathrel{+}= E_V\epsilon_V^2/\epsilon_0$ when
+/// `VOL` (a smooth volumetric coupling).
+#[derive(Clone, Copy, Debug)]
+struct Damage<const VOL: bool> {
+    e0: f64,
+    alpha: f64,
+    eps0: f64,
+    epsf: f64,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Kappa(f64);
+
+impl<const VOL: bool> FacetLaw for Damage<VOL> {
+    type Consts = ();
+    type History = Kappa;
+    const USES_VOLUMETRIC: bool = VOL;
+    fn name(&self) -> &'static str {
+        "test_damage"
+    }
+    fn prepare(&self, _g: &ldpm::material::FacetGeom) -> Result<(), ldpm::MaterialError> {
+        Ok(())
+    }
+    fn stress<T: ldpm::Scalar>(&self, _c: &(), e: &ldpm::FacetStrain<T>, h: &Kappa) -> [T; 3] {
+        use ldpm::scalar::{lift, max_re, re};
+        let et = self.alpha * self.e0;
+        let mut s = [e.n * self.e0, e.m * et, e.l * et];
+        let eff2 = e.n * e.n + (e.m * e.m + e.l * e.l) * self.alpha;
+        if re(eff2) > (1e-6 * self.eps0).powi(2) {
+            let eff = eff2.sqrt();
+            let kappa = max_re(eff, lift::<T>(h.0));
+            if re(kappa) > self.eps0 {
+                let keep = (-(kappa - self.eps0) / self.epsf).exp() * self.eps0 / kappa;
+                s = s.map(|x| x * keep);
+            }
+        }
+        if VOL {
+            s[0] += e.v * e.v * (0.3 * self.e0 / self.eps0);
+        }
+        s
+    }
+    fn update(
+        &self,
+        c: &(),
+        e: &ldpm::FacetStrain<f64>,
+        h: &Kappa,
+    ) -> ldpm::material::Update<Kappa> {
+        let eff = (e.n * e.n + self.alpha * (e.m * e.m + e.l * e.l)).sqrt();
+        ldpm::material::Update {
+            stress: self.stress(c, e, h),
+            history: Kappa(h.0.max(eff)),
+            switched: false,
+        }
+    }
+    fn elastic_moduli(&self, _c: &()) -> [f64; 3] {
+        [self.e0, self.alpha * self.e0, self.alpha * self.e0]
+    }
+}
+
+fn damage<const VOL: bool>() -> Damage<VOL> {
+    Damage {
+        e0: 40_000.0,
+        alpha: 0.25,
+        eps0: 1e-4,
+        epsf: 5e-4,
+    }
+}
+
+#[test]
+fn all_backends_agree_damage_law() {
+    conformance(damage::<false>());
+}
+
+#[test]
+fn all_backends_agree_damage_law_with_volumetric_coupling() {
+    conformance(damage::<true>());
+}
+
+#[test]
+fn states_cover_elastic_and_softening_facets() {
+    // The "transition"/"damaged" states are only meaningful if facets are beyond their limit.
+    let sys = system(damage::<false>(), [3, 3, 3], 5);
+    let u = scaled_state(&sys, 13, 3.0);
+    let mut full = vec![0.0; sys.dofs.n_full()];
+    sys.expand_into(&u, 0.0, &mut full);
+    let (mut below, mut beyond, mut max) = (0, 0, 0.0f64);
+    for k in 0..sys.model.n_facets() {
+        let e = sys.model.facet_strain(k, &full);
+        let r = ldpm::jacobian::state::effective_strain(&e, 0.25) / 1e-4;
+        max = max.max(r);
+        if r <= 1.0 { below += 1 } else { beyond += 1 }
+    }
+    // The bisection finds ε₀ = 1e-4 to 1e-6 relative; the largest ratio is the requested 3.
+    assert!((max - 3.0).abs() < 1e-5, "largest ratio {max}");
+    assert!(
+        below > 0 && beyond > 0,
+        "{below} elastic, {beyond} softening facets"
+    );
 }
 
 #[test]
