@@ -104,7 +104,7 @@ fn known_answers() {
 }
 
 #[test]
-fn recoloring_never_increases_colors() {
+fn recoloring_and_tabu_never_increase_colors() {
     let p = lattice_pattern([3, 3, 2]);
     for scheme in Scheme::ALL {
         for order in Order::ALL {
@@ -129,6 +129,17 @@ fn recoloring_never_increases_colors() {
             )
             .n_colors;
             assert!(re <= base, "{scheme:?}/{order:?}: {re} > {base}");
+            let tabu = color_columns(
+                &p,
+                &ColoringOptions {
+                    scheme,
+                    order,
+                    tabu_iterations: 5_000,
+                    ..Default::default()
+                },
+            )
+            .n_colors;
+            assert!(tabu <= base, "{scheme:?}/{order:?}: tabu {tabu} > {base}");
         }
     }
 }
@@ -167,4 +178,19 @@ proptest! {
     fn random_unsymmetric_patterns(p in random_pattern()) {
         check_all(&p);
     }
+}
+
+#[test]
+fn best_coloring_reaches_the_lower_bound_on_a_lattice() {
+    // Kuhn lattice, 4×4×4 cells: every interior node has 14 neighbours, so the lower bound is
+    // 6·15 = 90, and it is attainable: (x + 2y + 4z) mod 15 is a perfect 15-coloring of the node
+    // square graph. Largest-first greedy leaves a gap (102 colors); DSATUR + tabu (seeded,
+    // deterministic) must find an optimal coloring.
+    let p = lattice_pattern([4, 4, 4]);
+    assert_eq!(p.max_row_nnz(), 90);
+    let lf = color_columns(&p, &ColoringOptions::default()).n_colors;
+    let best = color_columns(&p, &ColoringOptions::best());
+    check_structurally_orthogonal(&p, &best).unwrap();
+    assert_eq!(best.n_colors, 90, "largest-first {lf}");
+    assert!(lf > 90);
 }
