@@ -1,7 +1,7 @@
 //! Element-level AD (spec §6.5), beyond the talk.
 //!
 //! **Tet mode.** For each tetrahedron the model's own kernel `Model::tet_forces` is evaluated with
-//! its 24 local DOFs seeded as `DualSVec64<24>` ($q_k+\varepsilon_k$), which gives the exact 24×24
+//! its 24 local DOFs seeded ($q_k+\varepsilon_k$, in 4 passes of `DualSVec64<6>`), which gives the exact 24×24
 //! element tangent $\partial F_e/\partial q_e$ including the volumetric coupling of the tet; it is
 //! scattered into the CSC values through the precomputed slot map (`TetAssembly::scatter_tet`,
 //! $K_r=\sum_e T_e^TK_eT_e$).
@@ -60,13 +60,18 @@ pub fn tet_tangent_ad<L: FacetLaw>(
     hist: &[L::History],
     ke: &mut [[f64; 24]; 24],
 ) {
-    tet_tangent_chunk::<L, 8>(model, t, q, hist, ke, 0);
-    tet_tangent_chunk::<L, 8>(model, t, q, hist, ke, 8);
-    tet_tangent_chunk::<L, 8>(model, t, q, hist, ke, 16);
+    // Four passes of 6 directions: measured faster than one pass of 24 (num-dual's derivative
+    // arithmetic on long static vectors is not inlined) and than 8 or 12 per pass.
+    for c0 in (0..24).step_by(TET_CHUNK) {
+        tet_tangent_chunk::<L, TET_CHUNK>(model, t, q, hist, ke, c0);
+    }
 }
 
+/// Directions per pass of the tet-mode kernel.
+const TET_CHUNK: usize = 6;
+
 /// Columns `c0..c0+C` of the tet tangent: the tet kernel with `C` local DOFs seeded.
-#[inline]
+#[inline(always)]
 fn tet_tangent_chunk<L: FacetLaw, const C: usize>(
     model: &Model<L>,
     t: usize,
