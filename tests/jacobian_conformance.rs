@@ -89,7 +89,8 @@ fn conformance<L: FacetLaw>(law: L) {
             &u,
             &h,
         );
-        assert_eq!(ce.element_evaluations, sys.model.n_tets());
+        // 24 directions in 4 kernel evaluations of 6 per tet.
+        assert_eq!(ce.element_evaluations, 4 * sys.model.n_tets());
         assert!(reference.iter().any(|&v| v != 0.0));
         let check = |what: &str, v: &[f64], tol: f64| {
             let d = max_rel_diff(p, v, &reference);

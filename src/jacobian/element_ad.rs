@@ -240,15 +240,20 @@ impl<L: FacetLaw> JacobianBackend<System<L>> for ElementAd {
             sys.assembly.scatter_tet(t, &ke, values);
         }
         check_finite(values)?;
-        let (colors, evals) = match self.mode {
-            ElementMode::Tet => (24, model.n_tets()),
-            ElementMode::Law => (if L::USES_VOLUMETRIC { 4 } else { 3 }, model.n_facets()),
+        // Tet mode: 24 directions in 24/TET_CHUNK kernel evaluations per tet; law mode: one
+        // 3- (4-) direction law evaluation per facet.
+        let (colors, per_pass, evals) = match self.mode {
+            ElementMode::Tet => (24, TET_CHUNK, model.n_tets() * 24 / TET_CHUNK),
+            ElementMode::Law => {
+                let d = if L::USES_VOLUMETRIC { 4 } else { 3 };
+                (d, d, model.n_facets())
+            }
         };
         Ok(EvalCounts {
             residual_evaluations: 0,
             passes: 1,
             colors,
-            directions_per_pass: colors,
+            directions_per_pass: per_pass,
             element_evaluations: evals,
         })
     }
