@@ -29,6 +29,8 @@
 
 pub mod assembly;
 pub mod error;
+pub mod geometry;
+pub mod io;
 pub mod jacobian;
 pub mod kinematics;
 pub mod lattice;
@@ -37,6 +39,7 @@ pub mod material;
 pub mod mesh;
 pub mod model;
 pub mod scalar;
+pub mod scene;
 pub mod tessellation;
 pub mod uniaxial;
 

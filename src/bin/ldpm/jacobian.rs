@@ -10,14 +10,17 @@
 use anyhow::{Context, bail};
 use clap::ValueEnum;
 use ldpm::assembly::{Residual, System};
-use ldpm::jacobian::state::{bottom_face_nodes, effective_strain, elastic_limit_along, fixed_nodes_map, scaled_state};
+use ldpm::jacobian::state::{
+    bottom_face_nodes, effective_strain, elastic_limit_along, fixed_nodes_map, scaled_state,
+};
 use ldpm::jacobian::{
-    ColoredAd, ColoringOptions, ElementAd, ElementMode, EvalCounts, FiniteDiff, ForwardAd, JacobianBackend, Order, Scheme,
-    color_columns, max_rel_diff,
+    ColoredAd, ColoringOptions, ElementAd, ElementMode, EvalCounts, FiniteDiff, ForwardAd,
+    JacobianBackend, Order, Scheme, color_columns, max_rel_diff,
 };
 use ldpm::linalg::{FaerLu, FaerLuOptions, LinearSolver, relative_residual, write_matrix_market};
-use ldpm::material::FacetLaw;
+use ldpm::material::{Elastic, FacetLaw};
 use ldpm::model::Model;
+use ldpm::scene::Scene;
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -77,7 +80,7 @@ pub struct Args {
     #[arg(long, default_value_t = 0)]
     pub tabu: usize,
     /// Largest facet effective strain as a multiple of its elastic limit.
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = 3.0, allow_negative_numbers = true)]
     pub scale: f64,
     /// Also factorize (faer sparse LU) and solve one system with the tangent.
     #[arg(long)]
@@ -94,7 +97,8 @@ pub struct Args {
 }
 
 /// Everything the command reports, before JSON.
-struct Report {
+#[derive(Default)]
+pub struct Report {
     fields: serde_json::Map<String, serde_json::Value>,
 }
 
@@ -119,7 +123,12 @@ fn coloring_options(a: &Args) -> anyhow::Result<ColoringOptions> {
             Scheme::ALL.map(Scheme::name).join(", ")
         )
     })?;
-    Ok(ColoringOptions { scheme, order, recolor_passes: a.recolor, tabu_iterations: a.tabu })
+    Ok(ColoringOptions {
+        scheme,
+        order,
+        recolor_passes: a.recolor,
+        tabu_iterations: a.tabu,
+    })
 }
 
 /// Runs `backend` once (after `prepare`), returns (values, counts, prepare seconds, seconds).
@@ -139,13 +148,24 @@ fn evaluate<R: Residual, B: JacobianBackend<R>>(
 }
 
 /// The generic body: model, state, Jacobian, outputs.
-pub fn run_with_law<L: FacetLaw>(a: &Args, tess: ldpm::Tessellation, law: L, seed: u64, report: &mut Report) -> anyhow::Result<()> {
+/// Checks the options before any work.
+fn validate(a: &Args) -> anyhow::Result<()> {
     if !(a.scale.is_finite() && a.scale > 0.0) {
         bail!("--scale {}: must be finite and > 0", a.scale);
     }
     if ![1, 8, 16].contains(&a.chunk) {
         bail!("--chunk {}: expected 1, 8 or 16", a.chunk);
     }
+    coloring_options(a).map(|_| ())
+}
+
+pub fn run_with_law<L: FacetLaw>(
+    a: &Args,
+    tess: ldpm::Tessellation,
+    law: L,
+    seed: u64,
+    report: &mut Report,
+) -> anyhow::Result<()> {
     let opts = coloring_options(a)?;
     let fixed = bottom_face_nodes(&tess.mesh);
     let dofs = fixed_nodes_map(tess.n_nodes(), &fixed);
@@ -207,15 +227,18 @@ pub fn run_with_law<L: FacetLaw>(a: &Args, tess: ldpm::Tessellation, law: L, see
             (v, c, tp, s, None)
         }
         (Backend::ColoredAd, 1) => {
-            let (v, c, tp, s, prep) = evaluate(&ColoredAd::<1> { coloring: opts }, &sys, &u, &hist)?;
+            let (v, c, tp, s, prep) =
+                evaluate(&ColoredAd::<1> { coloring: opts }, &sys, &u, &hist)?;
             (v, c, tp, s, Some(prep.coloring))
         }
         (Backend::ColoredAd, 8) => {
-            let (v, c, tp, s, prep) = evaluate(&ColoredAd::<8> { coloring: opts }, &sys, &u, &hist)?;
+            let (v, c, tp, s, prep) =
+                evaluate(&ColoredAd::<8> { coloring: opts }, &sys, &u, &hist)?;
             (v, c, tp, s, Some(prep.coloring))
         }
         (Backend::ColoredAd, _) => {
-            let (v, c, tp, s, prep) = evaluate(&ColoredAd::<16> { coloring: opts }, &sys, &u, &hist)?;
+            let (v, c, tp, s, prep) =
+                evaluate(&ColoredAd::<16> { coloring: opts }, &sys, &u, &hist)?;
             (v, c, tp, s, Some(prep.coloring))
         }
         (Backend::ElementAd, _) => {
@@ -225,7 +248,10 @@ pub fn run_with_law<L: FacetLaw>(a: &Args, tess: ldpm::Tessellation, law: L, see
     };
     report.set("backend", a.backend.name());
     if a.backend == Backend::ElementAd {
-        report.set("element_mode", format!("{:?}", a.element_mode).to_lowercase());
+        report.set(
+            "element_mode",
+            format!("{:?}", a.element_mode).to_lowercase(),
+        );
     }
     if matches!(a.backend, Backend::Ad | Backend::ColoredAd) {
         report.set("chunk", a.chunk);
@@ -241,11 +267,21 @@ pub fn run_with_law<L: FacetLaw>(a: &Args, tess: ldpm::Tessellation, law: L, see
     let diff = if a.backend == Backend::ElementAd && a.element_mode == Mode::Tet {
         0.0
     } else {
-        let (reference, ..) = evaluate(&ElementAd { mode: ElementMode::Tet }, &sys, &u, &hist)?;
+        let (reference, ..) = evaluate(
+            &ElementAd {
+                mode: ElementMode::Tet,
+            },
+            &sys,
+            &u,
+            &hist,
+        )?;
         max_rel_diff(p, &values, &reference)
     };
     report.set("max_rel_diff_vs_element_ad", diff);
-    report.set("max_rel_diff_definition", "max over columns j of max_i |J_ij − E_ij| / max_i |E_ij|, E = element_ad (tet)");
+    report.set(
+        "max_rel_diff_definition",
+        "max over columns j of max_i |J_ij − E_ij| / max_i |E_ij|, E = element_ad (tet)",
+    );
 
     // Coloring written to coloring.csv: the backend's own, or the chosen options'.
     let t = Instant::now();
@@ -265,15 +301,22 @@ pub fn run_with_law<L: FacetLaw>(a: &Args, tess: ldpm::Tessellation, law: L, see
 
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let mtx = a.out.join("jacobian.mtx");
-    let comment = format!("ldpm jacobian: backend {}, {} free DOFs (bottom-face nodes fixed)", a.backend.name(), n);
+    let comment = format!(
+        "ldpm jacobian: backend {}, {} free DOFs (bottom-face nodes fixed)",
+        a.backend.name(),
+        n
+    );
     write_matrix_market(&mtx, p, &values, &comment)?;
     let csv = a.out.join("coloring.csv");
-    let mut w = std::io::BufWriter::new(std::fs::File::create(&csv).with_context(|| format!("creating {}", csv.display()))?);
+    let mut w = std::io::BufWriter::new(
+        std::fs::File::create(&csv).with_context(|| format!("creating {}", csv.display()))?,
+    );
     writeln!(w, "column,color")?;
     for (j, c) in coloring.colors.iter().enumerate() {
         writeln!(w, "{j},{c}")?;
     }
-    w.flush().with_context(|| format!("writing {}", csv.display()))?;
+    w.flush()
+        .with_context(|| format!("writing {}", csv.display()))?;
 
     if a.solve {
         let mut lu = FaerLu::new(FaerLuOptions::default());
@@ -292,9 +335,63 @@ pub fn run_with_law<L: FacetLaw>(a: &Args, tess: ldpm::Tessellation, law: L, see
         let t = Instant::now();
         lu.solve_in_place(&mut x)?;
         report.set("solve_seconds", t.elapsed().as_secs_f64());
-        report.set("solve_relative_residual", relative_residual(p, &values, &x, &b));
+        report.set(
+            "solve_relative_residual",
+            relative_residual(p, &values, &x, &b),
+        );
     }
     Ok(())
+}
+
+/// Elastic constants of the talk's named parameter sets (spec §8.1; E0 in MPa, alpha).
+fn elastic_params(name: Option<&str>) -> anyhow::Result<(f64, f64)> {
+    const SETS: [(&str, f64, f64); 4] = [
+        ("unconfined_compression", 44_000.0, 0.21),
+        ("biaxial", 46_260.0, 0.25),
+        ("tensile_splitting", 55_610.0, 0.25),
+        ("three_point_bending", 57_180.0, 0.25),
+    ];
+    let name = name.unwrap_or("three_point_bending");
+    SETS.iter()
+        .find(|s| s.0 == name)
+        .map(|s| (s.1, s.2))
+        .with_context(|| {
+            format!(
+                "[material] params = \"{name}\": unknown parameter set (known: {})",
+                SETS.map(|s| s.0).join(", ")
+            )
+        })
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let t0 = Instant::now();
+    validate(&a)?;
+    let scene = Scene::load(&a.scene)?;
+    let seed = a.seed.unwrap_or(scene.seed);
+    let spec = scene.geometry_spec()?;
+    let g = ldpm::geometry::generate(&spec, scene.seed)?;
+    for w in &g.stats.warnings {
+        eprintln!("warning: {w}");
+    }
+    let (tess, _) = g.tessellate()?;
+    let mut report = Report::default();
+    report.set("scene", a.scene.display().to_string());
+    report.set("mesh_seconds", t0.elapsed().as_secs_f64());
+    let material = scene
+        .material
+        .as_ref()
+        .with_context(|| format!("{}: the scene has no [material] table", a.scene.display()))?;
+    match material.law.as_str() {
+        "elastic" => {
+            let (e0, alpha) = elastic_params(material.params.as_deref())?;
+            run_with_law(&a, tess, Elastic::new(e0, alpha)?, seed, &mut report)?;
+        }
+        other => bail!(
+            "{}: [material] law = \"{other}\" is not available in this build (available: elastic)",
+            a.scene.display()
+        ),
+    }
+    finish(&a, report, t0)
 }
 
 pub fn finish(a: &Args, report: Report, t0: Instant) -> anyhow::Result<()> {

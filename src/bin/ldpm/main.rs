@@ -4,6 +4,8 @@
 use clap::{Parser, Subcommand};
 
 mod elastic;
+mod jacobian;
+mod mesh;
 
 #[derive(Parser)]
 #[command(
@@ -20,18 +22,27 @@ struct Cli {
 enum Command {
     /// Uniaxial elastic compression of a built-in box lattice: apparent E and ν.
     Elastic(elastic::Args),
+    /// Generate the particle mesh of a scene's specimen (nodes, tets, facets).
+    Mesh(mesh::Args),
+    /// Evaluate the tangent of a scene's specimen with one Jacobian backend (fd, ad, colored_ad,
+    /// element_ad) at a reproducible state; optionally factorize and solve.
+    Jacobian(jacobian::Args),
 }
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result: anyhow::Result<()> = match cli.command {
         Command::Elastic(a) => elastic::run(a),
+        Command::Mesh(a) => mesh::run(a),
+        Command::Jacobian(a) => jacobian::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            std::process::ExitCode::from(1)
+            // Bad input files (scenes) exit with 2, failures of a run with 1.
+            let bad_input = e.downcast_ref::<ldpm::error::SceneError>().is_some();
+            std::process::ExitCode::from(if bad_input { 2 } else { 1 })
         }
     }
 }
