@@ -131,13 +131,16 @@ fn coloring_options(a: &Args) -> anyhow::Result<ColoringOptions> {
     })
 }
 
-/// Runs `backend` once (after `prepare`), returns (values, counts, prepare seconds, seconds).
+/// One evaluated Jacobian: (values, counts, prepare seconds, seconds, prepared state).
+type Evaluated<P> = (Vec<f64>, EvalCounts, f64, f64, P);
+
+/// Runs `backend` once (after `prepare`).
 fn evaluate<R: Residual, B: JacobianBackend<R>>(
     b: &B,
     sys: &R,
     u: &[f64],
     hist: &[R::History],
-) -> anyhow::Result<(Vec<f64>, EvalCounts, f64, f64, B::Prepared)> {
+) -> anyhow::Result<Evaluated<B::Prepared>> {
     let t = Instant::now();
     let mut prep = b.prepare(sys)?;
     let t_prep = t.elapsed().as_secs_f64();
@@ -147,7 +150,6 @@ fn evaluate<R: Residual, B: JacobianBackend<R>>(
     Ok((v, c, t_prep, t.elapsed().as_secs_f64(), prep))
 }
 
-/// The generic body: model, state, Jacobian, outputs.
 /// Checks the options before any work.
 fn validate(a: &Args) -> anyhow::Result<()> {
     if !(a.scale.is_finite() && a.scale > 0.0) {
@@ -159,6 +161,7 @@ fn validate(a: &Args) -> anyhow::Result<()> {
     coloring_options(a).map(|_| ())
 }
 
+/// The generic body: model, state, Jacobian, outputs.
 pub fn run_with_law<L: FacetLaw>(
     a: &Args,
     tess: ldpm::Tessellation,
