@@ -1,15 +1,16 @@
-//! Shared setup of the Jacobian and LU benches: jittered box lattices of about 1k, 4k and 10k
-//! nodes (9, 15, 21 cells per side), bottom face fixed, elastic law, state scaled to 3× the
-//! reference strain (see `ldpm::jacobian::state`). Built once per size and cached.
+//! Shared setup of the Jacobian and LU benches: generated particle prisms (d0 = 4, da = 8 mm,
+//! Fuller n = 0.5, aggregate fraction 0.6, seed 3) with sides 60, 100 and 150 mm — 1,172, 4,018
+//! and 11,296 nodes — bottom face fixed, elastic law (E0 = 57,180 MPa, α = 0.25), state scaled
+//! to 3× the reference strain (see `ldpm::jacobian::state`). Built once per size and cached.
 
 use ldpm::assembly::System;
 use ldpm::jacobian::state::{bottom_face_nodes, fixed_nodes_map, scaled_state};
-use ldpm::lattice::block_lattice;
 use ldpm::material::Elastic;
 use ldpm::model::Model;
 use std::sync::OnceLock;
 
-pub const SIZES: [usize; 3] = [9, 15, 21];
+/// Prism sides, mm.
+pub const SIZES: [usize; 3] = [60, 100, 150];
 
 pub struct Case {
     pub sys: System<Elastic>,
@@ -17,11 +18,20 @@ pub struct Case {
     pub hist: Vec<()>,
 }
 
-fn build(cells: usize) -> Case {
-    let tess = block_lattice([cells; 3], [10.0 * cells as f64; 3], 0.2, 1).unwrap();
+pub fn prism(side: usize) -> ldpm::Tessellation {
+    let text = format!(
+        "seed = 3\n[specimen]\nshape = \"prism\"\nsize = [{side}.0, {side}.0, {side}.0]\n[particles]\nd0 = 4.0\nda = 8.0\nfuller_n = 0.5\naggregate_fraction = 0.6\n"
+    );
+    let scene = ldpm::scene::Scene::parse(&text, "bench").unwrap();
+    let g = ldpm::geometry::generate(&scene.geometry_spec().unwrap(), scene.seed).unwrap();
+    g.tessellate().unwrap().0
+}
+
+fn build(side: usize) -> Case {
+    let tess = prism(side);
     let dofs = fixed_nodes_map(tess.n_nodes(), &bottom_face_nodes(&tess.mesh));
     let sys = System::new(
-        Model::new(tess, Elastic::new(40_000.0, 0.25).unwrap()).unwrap(),
+        Model::new(tess, Elastic::new(57_180.0, 0.25).unwrap()).unwrap(),
         dofs,
     )
     .unwrap();
@@ -30,11 +40,8 @@ fn build(cells: usize) -> Case {
     Case { sys, u, hist }
 }
 
-pub fn case(cells: usize) -> &'static Case {
+pub fn case(side: usize) -> &'static Case {
     static CASES: [OnceLock<Case>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];
-    let i = SIZES
-        .iter()
-        .position(|&c| c == cells)
-        .expect("a bench size");
-    CASES[i].get_or_init(|| build(cells))
+    let i = SIZES.iter().position(|&c| c == side).expect("a bench size");
+    CASES[i].get_or_init(|| build(side))
 }
