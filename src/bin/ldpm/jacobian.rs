@@ -18,7 +18,7 @@ use ldpm::jacobian::{
     JacobianBackend, Order, Scheme, color_columns, max_rel_diff,
 };
 use ldpm::linalg::{FaerLu, FaerLuOptions, LinearSolver, relative_residual, write_matrix_market};
-use ldpm::material::{Elastic, FacetLaw};
+use ldpm::material::{FacetLaw, LawVisitor};
 use ldpm::model::Model;
 use ldpm::scene::Scene;
 use std::io::Write;
@@ -346,24 +346,19 @@ pub fn run_with_law<L: FacetLaw>(
     Ok(())
 }
 
-/// Elastic constants of the talk's named parameter sets (spec §8.1; E0 in MPa, alpha).
-fn elastic_params(name: Option<&str>) -> anyhow::Result<(f64, f64)> {
-    const SETS: [(&str, f64, f64); 4] = [
-        ("unconfined_compression", 44_000.0, 0.21),
-        ("biaxial", 46_260.0, 0.25),
-        ("tensile_splitting", 55_610.0, 0.25),
-        ("three_point_bending", 57_180.0, 0.25),
-    ];
-    let name = name.unwrap_or("three_point_bending");
-    SETS.iter()
-        .find(|s| s.0 == name)
-        .map(|s| (s.1, s.2))
-        .with_context(|| {
-            format!(
-                "[material] params = \"{name}\": unknown parameter set (known: {})",
-                SETS.map(|s| s.0).join(", ")
-            )
-        })
+/// Runs the generic body with the scene's law, monomorphised for its effect combination.
+struct WithLaw<'a> {
+    a: &'a Args,
+    tess: ldpm::Tessellation,
+    seed: u64,
+    report: &'a mut Report,
+}
+
+impl LawVisitor for WithLaw<'_> {
+    type Output = anyhow::Result<()>;
+    fn visit<L: FacetLaw + 'static>(self, law: L) -> anyhow::Result<()> {
+        run_with_law(self.a, self.tess, law, self.seed, self.report)
+    }
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -384,16 +379,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .material
         .as_ref()
         .with_context(|| format!("{}: the scene has no [material] table", a.scene.display()))?;
-    match material.law.as_str() {
-        "elastic" => {
-            let (e0, alpha) = elastic_params(material.params.as_deref())?;
-            run_with_law(&a, tess, Elastic::new(e0, alpha)?, seed, &mut report)?;
-        }
-        other => bail!(
-            "{}: [material] law = \"{other}\" is not available in this build (available: elastic)",
-            a.scene.display()
-        ),
-    }
+    let law = material
+        .resolve()
+        .with_context(|| format!("{}: [material]", a.scene.display()))?;
+    law.visit(WithLaw {
+        a: &a,
+        tess,
+        seed,
+        report: &mut report,
+    })??;
     finish(&a, report, t0)
 }
 
