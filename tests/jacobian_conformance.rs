@@ -52,6 +52,19 @@ fn states<L: FacetLaw>(sys: &System<L>) -> Vec<State<L::History>> {
     sys.expand_into(&loaded, 0.0, &mut u);
     let mut committed = virgin.clone();
     m.update_histories(&u, &virgin, &mut committed);
+    if std::mem::size_of::<L::History>() > 0 {
+        // The committed state really carries damage (histories moved away from virgin).
+        let moved = committed
+            .iter()
+            .zip(&virgin)
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(
+            moved > 0,
+            "{}: no facet history changed at 3× the elastic limit",
+            m.law.name()
+        );
+    }
     let unloading: Vec<f64> = loaded.iter().map(|x| 0.6 * x).collect();
     vec![
         ("elastic", elastic, virgin.clone()),
@@ -240,6 +253,36 @@ fn states_cover_elastic_and_softening_facets() {
         below > 0 && beyond > 0,
         "{below} elastic, {beyond} softening facets"
     );
+}
+
+fn talk<Co: ldpm::material::Toggle>()
+-> ldpm::material::TalkLaw<ldpm::material::On, Co, ldpm::material::On> {
+    use ldpm::material::{TalkLaw, TalkOptions, TalkParams};
+    TalkLaw::new(
+        TalkParams::builtin("three_point_bending").unwrap(),
+        TalkOptions::default(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn all_backends_agree_talk_law() {
+    // All effects: fracture, compression (volumetric coupling to the tet's 12 translations), friction.
+    conformance(talk::<ldpm::material::On>());
+}
+
+#[test]
+fn all_backends_agree_talk_law_without_compression() {
+    // No volumetric coupling: the law-level path uses 3 directions.
+    conformance(talk::<ldpm::material::Off>());
+}
+
+#[test]
+fn all_backends_agree_cusatis_law() {
+    use ldpm::material::{Cusatis2011, CusatisParams, On};
+    let law: Cusatis2011<On, On, On> =
+        Cusatis2011::new(CusatisParams::builtin("chrono_benchmark").unwrap()).unwrap();
+    conformance(law);
 }
 
 #[test]

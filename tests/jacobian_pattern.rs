@@ -126,6 +126,22 @@ fn platen_map(t: &ldpm::Tessellation) -> DofMap {
 }
 
 #[test]
+fn pattern_contains_residual_nonzeros_talk_law() {
+    use ldpm::material::{On, TalkLaw, TalkOptions, TalkParams};
+    let law: TalkLaw<On, On, On> = TalkLaw::new(
+        TalkParams::builtin("three_point_bending").unwrap(),
+        TalkOptions::default(),
+    )
+    .unwrap();
+    let sys = lattice_system(law, |t| {
+        fixed_nodes_map(t.n_nodes(), &bottom_face_nodes(&t.mesh))
+    });
+    // Beyond the elastic limit, so softening branches and the volumetric coupling are active.
+    let u = scaled_state(&sys, 3, 3.0);
+    probe(&sys, &u, &sys.model.initial_history());
+}
+
+#[test]
 fn pattern_and_slot_map_with_platen_ties() {
     let sys = lattice_system(Elastic::new(40_000.0, 0.25).unwrap(), platen_map);
     assert!(sys.dofs.has_ties());
