@@ -50,7 +50,7 @@ fn ad_one_pass_k8(b: Bencher, cells: usize) {
     });
 }
 
-fn bench_backend<B: JacobianBackend<ldpm::assembly::System<ldpm::material::Elastic>>>(
+fn bench_backend<B: JacobianBackend<ldpm::assembly::System<common::Law>>>(
     b: Bencher,
     cells: usize,
     backend: B,

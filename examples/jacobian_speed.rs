@@ -1,8 +1,9 @@
 //! Cost of one Jacobian per backend, coloring quality and sparse LU timings on jittered box
-//! lattices of about 1k, 4k and 10k nodes (bottom face fixed, elastic law unless a nonlinear law is
-//! available, state: seeded random field scaled to S = 3 times the elastic limit).
+//! lattices of about 1k, 4k and 10k nodes, or on meshes written by `ldpm mesh` (bottom face fixed,
+//! the talk's law with all effects — `LDPM_LAW=elastic` for the elastic law — state: seeded random
+//! field scaled to S = 3 times the elastic limit).
 //!
-//! Run: `cargo run --release --example jacobian_speed [-- CELLS...]` (default cells 9 15 21 →
+//! Run: `cargo run --release --example jacobian_speed [-- CELLS...]` or `[-- mesh DIR...]` (default cells 9 15 21 →
 //! 1,000 / 4,096 / 10,648 nodes). `fd` and `ad` are timed in full on the smallest lattice and, on
 //! larger ones, as (time of one pass, measured over a sample) × (number of passes); the table says
 //! which. With `LDPM_MTX_DIR=DIR` the element-AD tangent is also written to
@@ -243,14 +244,19 @@ fn run<L: FacetLaw>(
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let law = || Elastic::new(40_000.0, 0.25);
+    // The talk's law with all effects; `LDPM_LAW=elastic` for the elastic law.
+    let elastic = std::env::var("LDPM_LAW").as_deref() == Ok("elastic");
     if args.first().map(String::as_str) == Some("mesh") {
         // Meshes written by `ldpm mesh` (nodes.csv, tets.csv), in the order given.
         for (i, d) in args[1..].iter().enumerate() {
             let d = std::path::Path::new(d);
             let mesh = ldpm::mesh::TetMesh::read_csv(&d.join("nodes.csv"), &d.join("tets.csv"))?;
             let tess = ldpm::Tessellation::new(mesh, &ldpm::TessellationOptions::default())?;
-            run(law()?, tess, i == 0 && tess_small(&args[1..]))?;
+            if elastic {
+                run(Elastic::new(57_180.0, 0.25)?, tess, i == 0)?;
+            } else {
+                run(talk()?, tess, i == 0)?;
+            }
         }
         return Ok(());
     }
@@ -262,12 +268,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     for (i, &c) in cells.iter().enumerate() {
         let tess = block_lattice([c; 3], [10.0 * c as f64; 3], 0.2, 1)?;
-        run(law()?, tess, i == 0)?;
+        if elastic {
+            run(Elastic::new(57_180.0, 0.25)?, tess, i == 0)?;
+        } else {
+            run(talk()?, tess, i == 0)?;
+        }
     }
     Ok(())
 }
 
-/// Full global FD/AD Jacobians only on the first (smallest) mesh.
-fn tess_small(_dirs: &[String]) -> bool {
-    true
+fn talk() -> Result<ldpm::material::TalkLaw, ldpm::MaterialError> {
+    use ldpm::material::{TalkLaw, TalkOptions, TalkParams};
+    TalkLaw::new(
+        TalkParams::builtin("three_point_bending")?,
+        TalkOptions::default(),
+    )
 }

@@ -1,11 +1,13 @@
 //! Shared setup of the Jacobian and LU benches: generated particle prisms (d0 = 4, da = 8 mm,
 //! Fuller n = 0.5, aggregate fraction 0.6, seed 3) with sides 60, 100 and 150 mm — 1,172, 4,018
-//! and 11,296 nodes — bottom face fixed, elastic law (E0 = 57,180 MPa, α = 0.25), state scaled
-//! to 3× the reference strain (see `ldpm::jacobian::state`). Built once per size and cached.
+//! and 11,296 nodes — bottom face fixed, the talk's law with all effects (three-point-bending
+//! parameters), state scaled to 3× the elastic limit (see `ldpm::jacobian::state`). Built once per size and cached.
 
 use ldpm::assembly::System;
 use ldpm::jacobian::state::{bottom_face_nodes, fixed_nodes_map, scaled_state};
-use ldpm::material::Elastic;
+use ldpm::material::{On, TalkLaw, TalkOptions, TalkParams};
+
+pub type Law = TalkLaw<On, On, On>;
 use ldpm::model::Model;
 use std::sync::OnceLock;
 
@@ -13,9 +15,9 @@ use std::sync::OnceLock;
 pub const SIZES: [usize; 3] = [60, 100, 150];
 
 pub struct Case {
-    pub sys: System<Elastic>,
+    pub sys: System<Law>,
     pub u: Vec<f64>,
-    pub hist: Vec<()>,
+    pub hist: Vec<<Law as ldpm::material::FacetLaw>::History>,
 }
 
 pub fn prism(side: usize) -> ldpm::Tessellation {
@@ -27,14 +29,18 @@ pub fn prism(side: usize) -> ldpm::Tessellation {
     g.tessellate().unwrap().0
 }
 
+pub fn law() -> Law {
+    TalkLaw::new(
+        TalkParams::builtin("three_point_bending").unwrap(),
+        TalkOptions::default(),
+    )
+    .unwrap()
+}
+
 fn build(side: usize) -> Case {
     let tess = prism(side);
     let dofs = fixed_nodes_map(tess.n_nodes(), &bottom_face_nodes(&tess.mesh));
-    let sys = System::new(
-        Model::new(tess, Elastic::new(57_180.0, 0.25).unwrap()).unwrap(),
-        dofs,
-    )
-    .unwrap();
+    let sys = System::new(Model::new(tess, law()).unwrap(), dofs).unwrap();
     let u = scaled_state(&sys, 1, 3.0);
     let hist = sys.model.initial_history();
     Case { sys, u, hist }
