@@ -17,6 +17,9 @@
 //! - [`uniaxial`]: uniaxial elastic compression of a box lattice (apparent E and ν);
 //! - [`scene`]: TOML scenes (specimen, particles, material) with located errors;
 //! - [`io`]: VTU output;
+//! - [`assembly`]: DOF map, tangent sparsity pattern, tet → CSC slot map, reduced residual (spec §5.1, §6.3);
+//! - [`jacobian`]: finite differences, plain/colored forward AD, element AD, coloring (spec §6.1–6.5);
+//! - [`linalg`]: sparse LU with symbolic reuse, dense LU (spec §6.6);
 //! - [`solve`]: static solvers — arc-length, displacement control, driver and observers (spec §5).
 //!
 //! ```
@@ -29,11 +32,14 @@
 //! assert!(f.iter().all(|&x| x == 0.0));
 //! ```
 
+pub mod assembly;
 pub mod error;
 pub mod geometry;
 pub mod io;
+pub mod jacobian;
 pub mod kinematics;
 pub mod lattice;
+pub mod linalg;
 pub mod material;
 pub mod mesh;
 pub mod model;

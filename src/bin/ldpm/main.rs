@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod elastic;
+mod jacobian;
 mod material;
 mod mesh;
 
@@ -26,6 +27,9 @@ enum Command {
     Mesh(mesh::Args),
     /// Drive one facet of a constitutive law along a strain path (no mesh needed).
     Material(material::MaterialArgs),
+    /// Evaluate the tangent of a scene's specimen with one Jacobian backend (fd, ad, colored_ad,
+    /// element_ad) at a reproducible state; optionally factorize and solve.
+    Jacobian(jacobian::Args),
 }
 
 /// Marks an error caused by bad command-line input (a path file, a parameter): exit code 2.
@@ -46,6 +50,7 @@ fn main() -> std::process::ExitCode {
         Command::Elastic(a) => elastic::run(a),
         Command::Mesh(a) => mesh::run(a),
         Command::Material(a) => material::run(&a),
+        Command::Jacobian(a) => jacobian::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
