@@ -49,13 +49,14 @@ impl Observer<Chain<SmoothSoftening>> for Openings {
     }
 }
 
-fn run(rule: SignRule) -> (RunReport, Vec<(f64, f64, f64, usize)>) {
+fn run(rule: SignRule, reversal: ReversalCheck) -> (RunReport, Vec<(f64, f64, f64, usize)>) {
     let mut p = two_branches();
     let mut st = SolverState::initial(&mut p).unwrap();
     let mut al = ArcLength::new(ArcLengthOptions {
         sign_rule: rule,
         initial: InitialStep::LoadFactor(0.1 * LAW.peak()),
         max_ratio: 1.0,
+        reversal,
         ..Default::default()
     });
     let d = Driver::new(DriverOptions {
@@ -77,7 +78,7 @@ fn determinant_rule_turns_back_where_collaborative_goes_on() {
     // Collaborative criterion (default variant and the spec's as written): monotonic opening of
     // both springs down to 5 % of the peak, every point on the limit curve λ = g(m1).
     for rule in [SignRule::default(), SignRule::collaborative()] {
-        let (rep, pts) = run(rule);
+        let (rep, pts) = run(rule, ReversalCheck::Off);
         assert!(
             matches!(rep.stop, StopReason::LoadDropped { .. }),
             "{}: {:?}",
@@ -101,20 +102,19 @@ fn determinant_rule_turns_back_where_collaborative_goes_on() {
         assert_eq!(rep.retries, 0);
     }
     // Determinant rule on the same problem: after the peak sign(det K_T) = +1 although the load
-    // must fall, so the predictor points back up the path. Recorded behaviour: a converged
-    // increment with Δλ > 0 after the peak during which the springs close (unload), flags switch
-    // to unloading–reloading, and the run does not reach the softening tail.
-    let (rep, pts) = run(SignRule::DeterminantSign);
+    // must fall, so the predictor points back up the path. Recorded behaviour without the reversal
+    // check: after the peak, converged increments during which the springs close (the predictor
+    // went back up the path; the commit switches the springs to unloading–reloading and the next
+    // increments unload and reload them — a sawtooth around the envelope), and the run does not
+    // reach the softening tail.
+    let (rep, pts) = run(SignRule::DeterminantSign, ReversalCheck::Off);
     let ipeak = pts
         .iter()
         .enumerate()
         .max_by(|a, b| a.1.1.total_cmp(&b.1.1))
         .unwrap()
         .0;
-    let turned_back = pts
-        .windows(2)
-        .skip(ipeak)
-        .any(|w| w[1].2 > 0.0 && w[1].0 < w[0].0);
+    let turned_back = pts.windows(2).skip(ipeak).any(|w| w[1].0 < w[0].0);
     assert!(
         turned_back,
         "determinant rule did not turn back: {:?}",
@@ -130,6 +130,22 @@ fn determinant_rule_turns_back_where_collaborative_goes_on() {
         "determinant rule reached the tail: {:?}",
         rep.stop
     );
+    // With the default reversal check (negative released energy) every wrong turn is rejected and
+    // the opposite-sign retry goes on: the tail is reached, but only through retries — one per
+    // post-peak increment — where the collaborative criterion needs none.
+    let (rep, pts) = run(
+        SignRule::DeterminantSign,
+        ReversalCheck::Energy { eta: 1e-3 },
+    );
+    assert!(
+        matches!(rep.stop, StopReason::LoadDropped { .. }),
+        "{:?}",
+        rep.stop
+    );
+    assert!(pts.windows(2).all(|w| w[1].0 > w[0].0));
+    assert!(rep.retries > 5, "retries: {}", rep.retries);
+    let (rep, _) = run(SignRule::default(), ReversalCheck::Energy { eta: 1e-3 });
+    assert_eq!(rep.retries, 0);
 }
 
 fn inputs<'a>(

@@ -76,6 +76,10 @@ impl Observer<Chain<SmoothSoftening>> for Nodes {
 }
 
 fn trace(force: bool, rule: SignRule) -> Path {
+    trace_with(force, rule, ReversalCheck::Energy { eta: 1e-3 })
+}
+
+fn trace_with(force: bool, rule: SignRule, reversal: ReversalCheck) -> Path {
     let mut p = series(force);
     let mut st = SolverState::initial(&mut p).unwrap();
     // First step: 10 % of the peak load (force) or of the peak-load end displacement (pattern),
@@ -86,6 +90,7 @@ fn trace(force: bool, rule: SignRule) -> Path {
         sign_rule: rule,
         initial: InitialStep::LoadFactor(first),
         max_ratio: 1.0,
+        reversal,
         ..Default::default()
     });
     let d = Driver::new(DriverOptions {
@@ -187,19 +192,36 @@ fn spec_collaborative_rule_turns_back_at_force_snap_back() {
     // Recorded behaviour of the spec §5.4 rule without secant confirmation: with one loaded DOF the
     // coherence is κ = 1, so the rule follows #1, which flips at the turning point of the loaded
     // displacement (q·K⁻¹q passes through zero, not infinity): the predictor points back up the
-    // path and the spring closes again. The same run with secant confirmation goes on (above).
-    let path = trace(true, SignRule::collaborative());
-    let turned_back = path.points.windows(2).any(|w| w[1].0 < w[0].0);
-    assert!(turned_back, "expected the spec rule to retrace the path");
-    let min_load = path
+    // path. Without the reversal check the spring closes again and the run never reaches the tail;
+    // with it (the default) each wrong turn is rejected and rescued by the opposite-sign retry.
+    // The default rule (secant confirmation) needs no retry at all (test above).
+    let raw = trace_with(true, SignRule::collaborative(), ReversalCheck::Off);
+    // Wrong turn after the peak: the load rises again although the spring keeps softening (the
+    // predictor went back up; after the commit the spring is on its unloading–reloading line, off
+    // the envelope) or the spring closes; the run does not reach the softening tail.
+    let peak = LAW.peak();
+    let ipeak = raw
         .points
         .iter()
-        .map(|p| p.3)
-        .fold(f64::INFINITY, f64::min);
+        .enumerate()
+        .max_by(|a, b| a.1.3.total_cmp(&b.1.3))
+        .unwrap()
+        .0;
+    let wrong = raw.points[ipeak..].windows(2).any(|w| w[1].0 < w[0].0)
+        || raw
+            .points
+            .iter()
+            .any(|p| (p.3 - LAW.curve(p.0).0).abs() > 1e-3 * peak);
+    assert!(wrong, "expected the spec rule to turn back");
     assert!(
-        !matches!(path.report.stop, StopReason::LoadDropped { .. }) || min_load > 0.05 * LAW.peak(),
-        "the spec rule unexpectedly reached the softening tail"
+        !matches!(raw.report.stop, StopReason::LoadDropped { .. }),
+        "the spec rule unexpectedly reached the softening tail: {:?}",
+        raw.report.stop
     );
+    let guarded = trace(true, SignRule::collaborative());
+    check_analytic(&guarded);
+    assert!(guarded.report.retries > 0);
+    assert_eq!(trace(true, SignRule::default()).report.retries, 0);
 }
 
 #[test]

@@ -88,6 +88,26 @@ impl<L: FacetLaw> System<L> {
         Ok(())
     }
 
+    /// Sets the reference load on the unknowns directly (e.g. a force on a platen master's DOF,
+    /// which has no full-vector counterpart).
+    pub fn set_load_reduced(&mut self, q_r: &[f64]) -> Result<(), ModelError> {
+        if q_r.len() != self.dofs.n_reduced() {
+            return Err(ModelError::Dimension {
+                what: "reduced load vector",
+                expected: self.dofs.n_reduced(),
+                got: q_r.len(),
+            });
+        }
+        if let Some(i) = q_r.iter().position(|v| !v.is_finite()) {
+            return Err(ModelError::NonFinite {
+                what: "reduced load vector",
+                index: i,
+            });
+        }
+        self.load.copy_from_slice(q_r);
+        Ok(())
+    }
+
     /// Reference load on the unknowns, $q_r$.
     pub fn load(&self) -> &[f64] {
         &self.load

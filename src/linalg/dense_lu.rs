@@ -12,12 +12,30 @@ pub struct DenseLu {
     pattern: Option<SparsityPattern>,
     lu: Vec<f64>,
     perm: Vec<usize>,
+    /// Row interchanges of the last factorization (parity of the permutation).
+    swaps: usize,
     factored: bool,
 }
 
 impl DenseLu {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Sign of $\det A$ and the number of negative pivots $u_{kk}<0$ of the last successful
+    /// factorization ($\det A=(-1)^{\text{swaps}}\prod_k u_{kk}$); `None` before one.
+    pub fn determinant_sign(&self) -> Option<(i8, usize)> {
+        if !self.factored {
+            return None;
+        }
+        let n = self.n;
+        let negative = (0..n).filter(|&k| self.lu[k * n + k] < 0.0).count();
+        let sign = if (negative + self.swaps) % 2 == 0 {
+            1
+        } else {
+            -1
+        };
+        Some((sign, negative))
     }
 
     #[inline]
@@ -59,6 +77,7 @@ impl LinearSolver for DenseLu {
         }
         let amax = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let tiny = n as f64 * f64::EPSILON * amax;
+        self.swaps = 0;
         for (i, pi) in self.perm.iter_mut().enumerate() {
             *pi = i;
         }
@@ -74,6 +93,7 @@ impl LinearSolver for DenseLu {
                     self.lu.swap(k * n + j, piv * n + j);
                 }
                 self.perm.swap(k, piv);
+                self.swaps += 1;
             }
             let d = self.lu[k * n + k];
             for i in k + 1..n {

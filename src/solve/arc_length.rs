@@ -10,9 +10,21 @@
 //! **Predictor** (§5.4): at the committed state, $\delta\lambda_1=s\,\Delta l/\sqrt{a_1}$,
 //! $a_1=\delta\bar u^TW\delta\bar u+\psi^2\hat q^T\hat q$, $\Delta u=\delta\lambda_1\delta\bar u$; the sign $s$ comes from
 //! the [`SignRule`] (collaborative by default). If the committed state carries an out-of-balance
-//! $R_0$ (path switch, option A), $\delta u_R=-K_T^{-1}R_0$ is included and $\delta\lambda_1$ is the root of sign
-//! $s$ of $a_1x^2+2\,\delta\bar u^TW\delta u_R\,x+\delta u_R^TW\delta u_R-\Delta l^2=0$ (the simple formula if that
-//! root does not exist).
+//! $R_0$ (path switch, option A, or the convergence tolerance), $\delta u_{R0}=-K_T^{-1}R_0$ is added to the
+//! predictor, $\Delta u=\delta u_{R0}+\delta\lambda_1\delta\bar u$, and by default (`recentre`) the constraint is
+//! centred on the linearly equilibrated point $u_c+\delta u_{R0}$:
+//! $(\Delta u-\delta u_{R0})^TW(\Delta u-\delta u_{R0})+\psi^2\Delta\lambda^2\hat q^T\hat q=\Delta l^2$. Reason: after a path
+//! switch in which many facets change branch (typically at the peak), $\|\delta u_{R0}\|_W$ can exceed
+//! $\Delta l$; the constraint centred on $u_c$ then has no real root and cutting $\Delta l$ makes it
+//! worse, so the run dies although equilibrium is one Newton step away. Centred, the predictor
+//! always satisfies the constraint and the whole $\Delta l$ is spent along the path. Without
+//! `recentre`, $\delta\lambda_1$ is the root of sign $s$ of $a_1x^2+2\,\delta\bar u^TW\delta u_{R0}\,x+\delta u_{R0}^TW\delta u_{R0}-\Delta l^2=0$
+//! (spec §5.4; the simple formula if that root does not exist). When $\|R_0\|$ exceeds the residual
+//! tolerance (a path switch with option A), the centre is not the linear correction but the result
+//! of fixed-$\lambda$ Newton iterations from it (the out-of-balance is removed at the start of the
+//! next increment, as option A prescribes, and the tangent, $\delta\bar u$ and the sign rule are
+//! evaluated at the equilibrated point); if those iterations fail the linear centre is used. Below,
+//! $\Delta u$ in the constraint stands for $\Delta u$ minus the centre when recentred.
 //!
 //! **Corrector** (§5.5): $a_1\delta\lambda^2+a_2\delta\lambda+a_3=0$ with $v=\Delta u+\delta u_R$,
 //! $a_2=2\delta\bar u^TWv+2\psi^2\Delta\lambda\hat q^T\hat q$, $a_3=v^TWv+\psi^2\Delta\lambda^2\hat q^T\hat q-\Delta l^2$. Of two real
@@ -22,17 +34,37 @@
 //! $\delta\lambda=-\Delta u^TW\delta u_R/(\Delta u^TW\delta\bar u+\psi^2\Delta\lambda\hat q^T\hat q)$ is used
 //! ([`ComplexRootPolicy::Linearized`]).
 //!
+//! **No retrace** ([`ReversalCheck`], default `Energy { eta: 1e-3 }`): facets on their limit path are
+//! evaluated holonomically within an increment (spec §4.3), so the path already traced is an
+//! equilibrium path too, and a predictor with the wrong sign — or the opposite-sign retry of spec
+//! §5.4 step 4 — converges happily back onto it; committing that state unloads the facets that just
+//! softened (thousands in a lattice) and leaves a large out-of-balance. Such an increment is
+//! rejected (the attempt fails; the driver retries or cuts). The test is the energy released in the
+//! increment, measured on the problem's load $P$ and conjugate control displacement $v$ (Gutiérrez's
+//! dissipation measure for proportional loading): $\Delta G=\tfrac12(P_c\,\Delta v-\Delta P\,v_c)$ is zero on
+//! an elastic path, positive whenever damage grows — through limit points and snap-backs alike — and
+//! negative when the path is retraced (healing); an increment with $\Delta G<-\eta\,\tfrac12|P_cv_c|$ is
+//! rejected. The direction test $\Delta u_k^TW\Delta u_{k-1}<0$ is available too, but in a lattice it also
+//! rejects genuine snap-backs, where the elastic recovery of the bulk makes consecutive increments
+//! point against each other.
+//!
 //! **Convergence** (§5.6): [`Convergence`]. **Step size** (§5.7):
 //! $\Delta l_{k+1}=\Delta l_k\min\big(g_{max},(N_d/N_k)^{1/2}\big)$ with $N_d=6$ desired iterations and the
 //! growth cap $g_{max}=2$, clamped to $[r_{min},r_{max}]\,\Delta l_0$; the first $\Delta l$ is given or comes
 //! from a load-factor step on the initial tangent ([`InitialStep`]).
 //!
 //! **Path switch** (§4.3): after convergence the problem commits (flags switch); with
-//! [`PathSwitch::A`] the out-of-balance is carried into the next increment; with
+//! [`PathSwitch::A`] (the spec's default) the out-of-balance is carried into the next increment; with
 //! [`PathSwitch::B`] the committed histories first take the new branch flags
 //! ([`StaticProblem::adopt_flags`]) and the same increment is re-solved from the same start (same
 //! constraint, fresh tangent, warm start from the converged increment) until no flag changes, at
-//! most `max_passes` re-solves, and only then committed.
+//! most `max_passes` re-solves, and only then committed. **Default here: B** (a deviation from the
+//! spec's default A, on evidence): in the 216-node tension test (`tests/solve_lattice.rs`) about
+//! 1600 facets switch in one increment past the peak; with A the out-of-balance left at the
+//! committed point has no equilibrium nearby at fixed λ, neither the linearly nor the nonlinearly
+//! re-centred constraint has a real root, and the run stops at increment 12 after all cut-backs;
+//! with B, which removes the out-of-balance on the arc-length constraint with λ free, the same run
+//! reaches 5 % of the peak load with no failed attempt.
 //!
 //! Nothing is allocated per iteration: all work vectors are sized in [`Stepper::prepare`].
 
@@ -76,6 +108,17 @@ pub enum PathSwitch {
     B { max_passes: usize },
 }
 
+/// How a converged increment that turns back onto the traced path is detected and rejected.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ReversalCheck {
+    /// Accept every converged increment.
+    Off,
+    /// Reject if $\Delta u_k^TW\Delta u_{k-1}<0$.
+    Direction,
+    /// Reject if the released energy $\Delta G=\tfrac12(P_c\Delta v-\Delta P\,v_c)<-\eta\,\tfrac12|P_cv_c|$.
+    Energy { eta: f64 },
+}
+
 /// Arc-length options (defaults: spec PROPOSAL values).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ArcLengthOptions {
@@ -97,6 +140,10 @@ pub struct ArcLengthOptions {
     pub convergence: Convergence,
     pub complex_roots: ComplexRootPolicy,
     pub path_switch: PathSwitch,
+    /// Centre the constraint on the linearly equilibrated committed point (see the module docs).
+    pub recentre: bool,
+    /// Rejection of increments that retrace the path (see the module docs).
+    pub reversal: ReversalCheck,
 }
 
 impl Default for ArcLengthOptions {
@@ -113,7 +160,9 @@ impl Default for ArcLengthOptions {
             tangent: TangentPolicy::Full,
             convergence: Convergence::default(),
             complex_roots: ComplexRootPolicy::Cut,
-            path_switch: PathSwitch::A,
+            path_switch: PathSwitch::B { max_passes: 3 },
+            recentre: true,
+            reversal: ReversalCheck::Energy { eta: 1e-3 },
         }
     }
 }
@@ -127,6 +176,8 @@ pub struct ArcLength {
     q: Vec<f64>,
     tan: Tangent,
     du: Vec<f64>,
+    /// Centre of the constraint relative to the committed point: $-K_T^{-1}R_0$ (recentred) or 0.
+    centre: Vec<f64>,
     dlam: f64,
     ut: Vec<f64>,
     r: Vec<f64>,
@@ -160,7 +211,13 @@ impl ArcLength {
     }
 
     fn dots(&self) -> Dots {
-        let (b, d, dr, w) = (&self.tan.du_bar, &self.du, &self.du_r, &self.w);
+        let (b, du, c, dr, w) = (
+            &self.tan.du_bar,
+            &self.du,
+            &self.centre,
+            &self.du_r,
+            &self.w,
+        );
         let mut o = Dots {
             bb: 0.0,
             bd: 0.0,
@@ -172,14 +229,16 @@ impl ArcLength {
         };
         for i in 0..b.len() {
             let wi = w[i];
-            let v = d[i] + dr[i];
+            // Increment measured from the constraint's centre.
+            let d = du[i] - c[i];
+            let v = d + dr[i];
             o.bb += wi * b[i] * b[i];
-            o.bd += wi * b[i] * d[i];
+            o.bd += wi * b[i] * d;
             o.bv += wi * b[i] * v;
             o.vv += wi * v * v;
-            o.vd += wi * v * d[i];
-            o.dd += wi * d[i] * d[i];
-            o.rd += wi * dr[i] * d[i];
+            o.vd += wi * v * d;
+            o.dd += wi * d * d;
+            o.rd += wi * dr[i] * d;
         }
         o
     }
@@ -329,6 +388,66 @@ impl ArcLength {
             reason: Failure::MaxIterations,
         })
     }
+
+    /// Fixed-λ Newton iterations from $u_c+\delta u_{R0}$ until the residual test holds; leaves the
+    /// equilibration displacement in `centre` and the tangent refreshed at the equilibrated point.
+    /// Returns the residual evaluations used.
+    fn equilibrate<P: StaticProblem>(
+        &mut self,
+        p: &mut P,
+        st: &SolverState,
+        times: &mut PhaseTimes,
+        k: usize,
+    ) -> Result<usize, SolveError> {
+        let conv = self.options.convergence;
+        let mut mon = DivergenceMonitor::default();
+        let mut r_prev = None;
+        let mut rn = 0.0;
+        self.centre.copy_from_slice(&self.du_r);
+        self.tan.uses = 1;
+        for it in 1..=conv.max_iterations {
+            for i in 0..self.ut.len() {
+                self.ut[i] = st.u[i] + self.centre[i];
+            }
+            timed(&mut times.residual, &mut times.residuals, || {
+                p.residual_into(&self.ut, st.lambda, &mut self.r)
+            })?;
+            check_finite("residual", &self.r)?;
+            rn = norm2(&self.r);
+            if mon.record(rn, conv.divergence_window) {
+                return Err(SolveError::NotConverged {
+                    increment: k,
+                    iterations: it,
+                    residual: rn,
+                    reason: Failure::Diverged,
+                });
+            }
+            let scale =
+                conv.residual_scale(st.lambda.abs() * norm2(&self.tan.qhat), p.reaction_norm());
+            let done = conv.residual_ok(rn, scale);
+            if done || self.options.tangent.refresh(self.tan.uses, rn, r_prev) {
+                self.tan.refresh(p, &self.ut, st.lambda, times, k, it)?;
+            }
+            if done {
+                return Ok(it);
+            }
+            for (c, r) in self.corr.iter_mut().zip(&self.r) {
+                *c = -r;
+            }
+            self.tan.solve(p, Some(&mut self.corr), times)?;
+            for i in 0..self.centre.len() {
+                self.centre[i] += self.corr[i];
+            }
+            self.tan.uses += 1;
+            r_prev = Some(rn);
+        }
+        Err(SolveError::NotConverged {
+            increment: k,
+            iterations: conv.max_iterations,
+            residual: rn,
+            reason: Failure::MaxIterations,
+        })
+    }
 }
 
 impl<P: StaticProblem> Stepper<P> for ArcLength {
@@ -386,6 +505,7 @@ impl<P: StaticProblem> Stepper<P> for ArcLength {
         self.tan.resize(n);
         for v in [
             &mut self.du,
+            &mut self.centre,
             &mut self.ut,
             &mut self.r,
             &mut self.du_r,
@@ -441,6 +561,39 @@ impl<P: StaticProblem> Stepper<P> for ArcLength {
         }
         let k = st.increment + 1;
         self.tan.refresh(p, &st.u, st.lambda, times, k, 0)?;
+        // The carried out-of-balance: one linear correction, or — when it exceeds the residual
+        // tolerance and the constraint is recentred — a fixed-λ Newton equilibration first.
+        let has_r0 = st.residual.iter().any(|&x| x != 0.0);
+        for (d, r) in self.du_r.iter_mut().zip(&st.residual) {
+            *d = -r;
+        }
+        if has_r0 {
+            self.tan.solve(p, Some(&mut self.du_r), times)?;
+        }
+        let conv = self.options.convergence;
+        let scale0 = conv.residual_scale(st.lambda.abs() * norm2(&self.tan.qhat), st.reaction_norm);
+        let mut pre_iterations = 0;
+        if !has_r0 || !self.options.recentre {
+            self.centre.fill(0.0);
+        } else if conv.residual_ok(norm2(&st.residual), scale0) {
+            self.centre.copy_from_slice(&self.du_r);
+        } else {
+            match self.equilibrate(p, st, times, k) {
+                Ok(it) => pre_iterations = it,
+                Err(SolveError::Problem { reason }) => return Err(SolveError::Problem { reason }),
+                Err(_) => {
+                    // No equilibrium found at fixed λ (e.g. the switch moved a limit point): fall
+                    // back to the linear centre on the committed tangent.
+                    self.tan.refresh(p, &st.u, st.lambda, times, k, 0)?;
+                    self.du_r
+                        .iter_mut()
+                        .zip(&st.residual)
+                        .for_each(|(d, r)| *d = -r);
+                    self.tan.solve(p, Some(&mut self.du_r), times)?;
+                    self.centre.copy_from_slice(&self.du_r);
+                }
+            }
+        }
         let choice = sign::choose(
             self.options.sign_rule,
             &SignInputs {
@@ -458,14 +611,6 @@ impl<P: StaticProblem> Stepper<P> for ArcLength {
         } else {
             choice.sign
         };
-        // Predictor, with the carried out-of-balance if any.
-        let has_r0 = st.residual.iter().any(|&x| x != 0.0);
-        for (d, r) in self.du_r.iter_mut().zip(&st.residual) {
-            *d = -r;
-        }
-        if has_r0 {
-            self.tan.solve(p, Some(&mut self.du_r), times)?;
-        }
         let psi2 = self.options.psi * self.options.psi;
         let qq: f64 = self.tan.qhat.iter().map(|x| x * x).sum();
         let a1 = wdot(&self.w, &self.tan.du_bar, &self.tan.du_bar) + psi2 * qq;
@@ -475,7 +620,10 @@ impl<P: StaticProblem> Stepper<P> for ArcLength {
             );
         }
         let simple = s * dl / a1.sqrt();
-        let x = if has_r0 {
+        let x = if !has_r0 || self.options.recentre {
+            // Centred on u_c + centre: the whole arc length goes along the path.
+            simple
+        } else {
             let bd = wdot(&self.w, &self.tan.du_bar, &self.du_r);
             let dd = wdot(&self.w, &self.du_r, &self.du_r);
             let disc = bd * bd - a1 * (dd - dl * dl);
@@ -489,11 +637,14 @@ impl<P: StaticProblem> Stepper<P> for ArcLength {
             } else {
                 simple
             }
+        };
+        let base = if self.options.recentre {
+            &self.centre
         } else {
-            simple
+            &self.du_r
         };
         for i in 0..self.du.len() {
-            self.du[i] = self.du_r[i] + x * self.tan.du_bar[i];
+            self.du[i] = base[i] + x * self.tan.du_bar[i];
         }
         self.dlam = x;
         let rhs_norm = self
@@ -507,6 +658,26 @@ impl<P: StaticProblem> Stepper<P> for ArcLength {
         let e0 = norm2(&self.du) * rhs_norm;
         self.tan.uses = 1;
         let (mut iterations, mut norms) = self.iterate(p, st, dl, times, k, e0, false)?;
+        iterations += pre_iterations;
+        let reversed = st.increment > 0
+            && match self.options.reversal {
+                ReversalCheck::Off => false,
+                ReversalCheck::Direction => wdot(&self.w, &self.du, &st.last_du) < 0.0,
+                ReversalCheck::Energy { eta } => {
+                    let (c, n) = (st.measures, p.measures());
+                    let released =
+                        0.5 * (c.load * (n.control - c.control) - (n.load - c.load) * c.control);
+                    released < -eta * 0.5 * (c.load * c.control).abs()
+                }
+            };
+        if reversed {
+            return Err(SolveError::NotConverged {
+                increment: k,
+                iterations,
+                residual: norms.residual,
+                reason: Failure::Reversal,
+            });
+        }
         let mut switched = 0;
         let mut passes = 1;
         if let PathSwitch::B { max_passes } = self.options.path_switch {

@@ -21,13 +21,13 @@
 //! - Commit: `Model::update_histories` (law update with the path switch) into the trial histories,
 //!   then a swap; option B's flag adoption uses `FacetLaw::with_flags_of`.
 
-use super::problem::{DeterminantSign, Measures, StaticProblem};
 use super::SolveError;
+use super::problem::{DeterminantSign, Measures, StaticProblem};
 use crate::assembly::{Residual, ResidualScratch, System};
 use crate::jacobian::{JacobianBackend, JacobianError};
 use crate::linalg::{DenseLu, FaerLu, LinearSolveError, LinearSolver};
 use crate::material::FacetLaw;
-use num_dual::{Dual64, DualNum};
+use num_dual::Dual64;
 
 /// A linear solver that may report the sign of the determinant of its last factorization.
 pub trait DeterminantReport {
@@ -62,9 +62,7 @@ pub struct Control(pub Vec<(ControlDof, f64)>);
 
 fn linsolve(e: LinearSolveError) -> SolveError {
     match e {
-        LinearSolveError::Singular { step } => {
-            SolveError::singular(format!("no usable pivot at elimination step {step}"))
-        }
+        e if e.is_singular() => SolveError::singular(e.to_string()),
         LinearSolveError::NonFinite { what, index } => SolveError::NonFinite { what, index },
         e => SolveError::Problem {
             reason: e.to_string(),

@@ -33,6 +33,7 @@
 pub mod arc_length;
 pub mod convergence;
 pub mod driver;
+pub mod lattice;
 pub mod newton;
 pub mod observe;
 pub mod problem;
@@ -40,7 +41,9 @@ pub mod sign;
 pub mod state;
 pub mod tangent;
 
-pub use arc_length::{ArcLength, ArcLengthOptions, ComplexRootPolicy, InitialStep, PathSwitch};
+pub use arc_length::{
+    ArcLength, ArcLengthOptions, ComplexRootPolicy, InitialStep, PathSwitch, ReversalCheck,
+};
 pub use convergence::{Convergence, IterationNorms};
 pub use driver::{CutBack, Driver, DriverOptions, RunReport, StopReason, Termination};
 pub use newton::{DisplacementControl, DisplacementControlOptions};
@@ -64,6 +67,9 @@ pub enum Failure {
     /// A displacement-controlled increment converged to a state far from its predictor (a jump to
     /// another branch, not a quasi-static continuation).
     Jump,
+    /// An arc-length increment converged back onto the path already traced (negative released
+    /// energy, or $\Delta u_k^TW\Delta u_{k-1}<0$; see [`ReversalCheck`]).
+    Reversal,
 }
 
 impl std::fmt::Display for Failure {
@@ -73,6 +79,7 @@ impl std::fmt::Display for Failure {
             Failure::Diverged => "residual grew in consecutive iterations",
             Failure::ComplexRoots => "arc-length constraint has no real root",
             Failure::Jump => "converged far from the predictor (jump to another branch)",
+            Failure::Reversal => "converged back onto the traced path (reversal)",
         })
     }
 }

@@ -31,6 +31,8 @@ pub struct SolverState {
     pub measures: Measures,
     /// Largest load seen so far, $\max_k$ load$_k$.
     pub peak_load: f64,
+    /// $\|f_{int,p}\|_2$ at the committed state (scale of the residual tolerance).
+    pub reaction_norm: f64,
 }
 
 impl SolverState {
@@ -46,6 +48,7 @@ impl SolverState {
             last_dlambda: 0.0,
             measures: Measures::default(),
             peak_load: 0.0,
+            reaction_norm: 0.0,
         }
     }
 
@@ -61,6 +64,7 @@ impl SolverState {
     /// Re-evaluates [`Self::residual`] at the committed $(u,\lambda)$ and material state.
     pub fn evaluate_residual<P: StaticProblem>(&mut self, p: &mut P) -> Result<(), SolveError> {
         p.residual_into(&self.u, self.lambda, &mut self.residual)?;
+        self.reaction_norm = p.reaction_norm();
         check_finite("committed residual", &self.residual)
     }
 

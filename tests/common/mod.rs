@@ -3,3 +3,4 @@
 
 pub mod chain;
 pub mod laws;
+pub mod specimens;
