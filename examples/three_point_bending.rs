@@ -7,10 +7,11 @@
 //! two. Material: the talk's law with the three-point-bending parameter set (spec §8.1). Supports:
 //! bottom nodes within h/2 of x = 25 and x = 150 mm (uz fixed; ux on the left line; uy on both),
 //! h = 1.1 d0 the boundary node spacing. Load: a rigid platen (master node at the top centre, bonded
-//! to the top nodes within h/2 of x = 87.5 mm) pushed down by λ newtons; arc-length (cylindrical,
-//! collaborative sign rule) on the load factor, control = the platen's deflection.
+//! to the top nodes within h of x = 87.5 mm, so that its rotations are held) pushed down by λ
+//! newtons; arc-length (cylindrical, collaborative sign rule, path switch B) on the load factor,
+//! control = the platen's deflection.
 //!
-//! Run: `cargo run --release --example three_point_bending [-- --d0 6 --modified --option-b]`.
+//! Run: `cargo run --release --example three_point_bending [-- --d0 6 --modified --option-a]`.
 
 use ldpm::assembly::{DofConstraint, DofMapBuilder, System};
 use ldpm::geometry::{AggregateVolume, Fuller, GeometrySpec, Specimen, generate};
@@ -62,7 +63,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let d0 = value("--d0", 6.0);
     let modified = args.iter().any(|a| a == "--modified");
-    let option_b = args.iter().any(|a| a == "--option-b");
+    let option_a = args.iter().any(|a| a == "--option-a");
 
     let spec = GeometrySpec::new(
         Specimen::gregoire_beam(50.0, 0.5),
@@ -113,7 +114,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
         }
-        if x[2] > depth - 1e-6 && (x[0] - xm[0]).abs() <= 0.5 * h {
+        if x[2] > depth - 1e-6 && (x[0] - xm[0]).abs() <= h {
             let r = [x[0] - xm[0], x[1] - xm[1], x[2] - xm[2]];
             for c in 0..3 {
                 b.constrain(DofConstraint::Tie {
@@ -147,10 +148,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         } else {
             TangentPolicy::Full
         },
-        path_switch: if option_b {
-            PathSwitch::B { max_passes: 3 }
-        } else {
+        path_switch: if option_a {
             PathSwitch::A
+        } else {
+            PathSwitch::B { max_passes: 3 }
         },
         ..Default::default()
     });

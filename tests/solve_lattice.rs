@@ -401,3 +401,37 @@ fn option_a_stops_where_option_b_goes_on() {
     assert!(rep.error().is_some(), "option A went on: {:?}", rep.stop);
     assert!(rep.peak_load > 0.0 && rep.last.load > 0.5 * rep.peak_load);
 }
+
+#[test]
+fn weights_scale_rotations_and_dense_lu_reports_the_determinant_sign() {
+    use ldpm::assembly::{DofMapBuilder, System};
+    use ldpm::jacobian::ElementAd;
+    use ldpm::linalg::DenseLu;
+    use ldpm::model::Model;
+    use ldpm::solve::lattice::LatticeProblem;
+    // Small elastic block, bottom clamped: W = 1 on translations, l̄² on rotations (spec §5.3).
+    let tess = ldpm::lattice::block_lattice([2, 2, 2], [10.0; 3], 0.1, 1).unwrap();
+    let lbar = tess.facets.iter().map(|f| f.length).sum::<f64>() / tess.n_facets() as f64;
+    let model = Model::new(tess, Elastic::new(30000.0, 0.25).unwrap()).unwrap();
+    let mut b = DofMapBuilder::new(model.n_dofs());
+    for (i, n) in model.tess.mesh.nodes.iter().enumerate() {
+        if n.x[2] < 1e-9 {
+            b.fix_node(i);
+        }
+    }
+    let sys = System::new(model, b.build().unwrap()).unwrap();
+    let mut p = LatticeProblem::new(sys, ElementAd::default(), DenseLu::new()).unwrap();
+    for r in 0..p.n_unknowns() {
+        let d = p.sys.dofs.full_of_reduced(r).unwrap();
+        let expect = if d % 6 < 3 { 1.0 } else { lbar * lbar };
+        assert!((p.weights()[r] - expect).abs() < 1e-12 * expect);
+    }
+    // The elastic tangent of a supported lattice is positive definite: det > 0. (Row pivoting may
+    // still produce negative pivots u_kk — LU does not preserve inertia — so only the sign counts.)
+    let u = vec![0.0; p.n_unknowns()];
+    p.assemble(&u, 0.0).unwrap();
+    p.factorize().unwrap();
+    let d = p.determinant_sign().unwrap();
+    assert_eq!(d.sign, 1);
+    assert!(d.negative_pivots.is_some());
+}

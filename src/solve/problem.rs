@@ -35,7 +35,9 @@ use super::SolveError;
 pub struct DeterminantSign {
     /// $\mathrm{sign}(\det K_T)\in\{-1,+1\}$.
     pub sign: i8,
-    /// Number of negative pivots of the LU factorization (the diagonal of $U$), when known.
+    /// Number of negative pivots $u_{kk}$ of the LU factorization, when known. With row pivoting this
+    /// is *not* the number of negative eigenvalues (LU does not preserve inertia); only `sign` is
+    /// used by the determinant rule.
     pub negative_pivots: Option<usize>,
 }
 
