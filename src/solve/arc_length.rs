@@ -3,13 +3,11 @@
 //! **Bordered solve** (§5.2), one factorization of $K_T$ per iteration:
 //! $K_T\delta u_R=-R$, $K_T\delta\bar u=\hat q$, $\delta u=\delta u_R+\delta\lambda\,\delta\bar u$.
 //!
-//! **Constraint** (§5.3): $\Delta u^TW\Delta u+\psi^2\Delta\lambda^2\hat q^T\hat q=\Delta l^2$ on the increment from
-//! the last converged point; $\psi=0$ cylindrical (default), $\psi=1$ spherical. $W$ is the problem's
-//! diagonal (rotations scaled by $\bar l^2$ for the lattice).
+//! **Constraint** (§5.3) and **corrector** (§5.5): see [`super::constraint`].
 //!
 //! **Predictor** (§5.4): at the committed state, $\delta\lambda_1=s\,\Delta l/\sqrt{a_1}$,
 //! $a_1=\delta\bar u^TW\delta\bar u+\psi^2\hat q^T\hat q$, $\Delta u=\delta\lambda_1\delta\bar u$; the sign $s$ comes from
-//! the [`SignRule`] (collaborative by default). If the committed state carries an out-of-balance
+//! the [`SignRule`](super::SignRule) (collaborative by default). If the committed state carries an out-of-balance
 //! $R_0$ (path switch, option A, or the convergence tolerance), $\delta u_{R0}=-K_T^{-1}R_0$ is added to the
 //! predictor, $\Delta u=\delta u_{R0}+\delta\lambda_1\delta\bar u$, and by default (`recentre`) the constraint is
 //! centred on the linearly equilibrated point $u_c+\delta u_{R0}$:
@@ -19,36 +17,13 @@
 //! worse, so the run dies although equilibrium is one Newton step away. Centred, the predictor
 //! always satisfies the constraint and the whole $\Delta l$ is spent along the path. Without
 //! `recentre`, $\delta\lambda_1$ is the root of sign $s$ of $a_1x^2+2\,\delta\bar u^TW\delta u_{R0}\,x+\delta u_{R0}^TW\delta u_{R0}-\Delta l^2=0$
-//! (spec §5.4; the simple formula if that root does not exist). When $\|R_0\|$ exceeds the residual
-//! tolerance (a path switch with option A), the centre is not the linear correction but the result
-//! of fixed-$\lambda$ Newton iterations from it (the out-of-balance is removed at the start of the
-//! next increment, as option A prescribes, and the tangent, $\delta\bar u$ and the sign rule are
-//! evaluated at the equilibrated point); if those iterations fail the linear centre is used. Below,
-//! $\Delta u$ in the constraint stands for $\Delta u$ minus the centre when recentred.
+//! (spec §5.4; the simple formula if that root does not exist). A large carried out-of-balance is
+//! first removed at fixed λ: see [`recentre`].
 //!
-//! **Corrector** (§5.5): $a_1\delta\lambda^2+a_2\delta\lambda+a_3=0$ with $v=\Delta u+\delta u_R$,
-//! $a_2=2\delta\bar u^TWv+2\psi^2\Delta\lambda\hat q^T\hat q$, $a_3=v^TWv+\psi^2\Delta\lambda^2\hat q^T\hat q-\Delta l^2$. Of two real
-//! roots the one maximizing $(v+\delta\lambda\,\delta\bar u)^TW\Delta u+\psi^2\Delta\lambda(\Delta\lambda+\delta\lambda)\hat q^T\hat q$ is
-//! taken (minimum angle with the current increment). Without a real root the attempt fails and the
-//! driver cuts $\Delta l$ ([`ComplexRootPolicy::Cut`], default), or the linearized update
-//! $\delta\lambda=-\Delta u^TW\delta u_R/(\Delta u^TW\delta\bar u+\psi^2\Delta\lambda\hat q^T\hat q)$ is used
-//! ([`ComplexRootPolicy::Linearized`]).
+//! **No retrace**: a converged increment that turns back onto the traced path is rejected
+//! ([`ReversalCheck`](super::ReversalCheck), see [`super::constraint`]).
 //!
-//! **No retrace** ([`ReversalCheck`], default `Energy { eta: 1e-3 }`): facets on their limit path are
-//! evaluated holonomically within an increment (spec §4.3), so the path already traced is an
-//! equilibrium path too, and a predictor with the wrong sign — or the opposite-sign retry of spec
-//! §5.4 step 4 — converges happily back onto it; committing that state unloads the facets that just
-//! softened (thousands in a lattice) and leaves a large out-of-balance. Such an increment is
-//! rejected (the attempt fails; the driver retries or cuts). The test is the energy released in the
-//! increment, measured on the problem's load $P$ and conjugate control displacement $v$ (Gutiérrez's
-//! dissipation measure for proportional loading): $\Delta G=\tfrac12(P_c\,\Delta v-\Delta P\,v_c)$ is zero on
-//! an elastic path, positive whenever damage grows — through limit points and snap-backs alike — and
-//! negative when the path is retraced (healing); an increment with $\Delta G<-\eta\,\tfrac12|P_cv_c|$ is
-//! rejected. The direction test $\Delta u_k^TW\Delta u_{k-1}<0$ is available too, but in a lattice it also
-//! rejects genuine snap-backs, where the elastic recovery of the bulk makes consecutive increments
-//! point against each other.
-//!
-//! **Convergence** (§5.6): [`Convergence`]. **Step size** (§5.7):
+//! **Convergence** (§5.6): [`Convergence`](super::Convergence). **Step size** (§5.7):
 //! $\Delta l_{k+1}=\Delta l_k\min\big(g_{max},(N_d/N_k)^{1/2}\big)$ with $N_d=6$ desired iterations and the
 //! growth cap $g_{max}=2$, clamped to $[r_{min},r_{max}]\,\Delta l_0$; the first $\Delta l$ is given or comes
 //! from a load-factor step on the initial tangent ([`InitialStep`]).
@@ -68,104 +43,20 @@
 //!
 //! Nothing is allocated per iteration: all work vectors are sized in [`Stepper::prepare`].
 
-use super::convergence::{Convergence, DivergenceMonitor, IterationNorms};
+mod options;
+pub mod recentre;
+
+pub use options::{ArcLengthOptions, InitialStep, PathSwitch};
+
+use super::constraint::{ComplexRootPolicy, Dots};
+use super::convergence::{DivergenceMonitor, IterationNorms};
 use super::driver::{StepReport, Stepper};
 use super::observe::{PhaseTimes, timed};
 use super::problem::StaticProblem;
-use super::sign::{self, SignInputs, SignRule};
+use super::sign::{self, SignInputs};
 use super::state::SolverState;
-use super::tangent::{Tangent, TangentPolicy};
+use super::tangent::Tangent;
 use super::{Failure, SolveError, check_finite, norm2, wdot};
-
-/// How the first arc length is chosen.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum InitialStep {
-    /// $\Delta l_0$ given directly.
-    Length(f64),
-    /// $\Delta l_0=|\Delta\lambda_0|\sqrt{a_1}$ on the initial tangent: the arc length of a load-factor
-    /// step $\Delta\lambda_0$ (e.g. 10–20 % of the expected peak, spec §5.7).
-    LoadFactor(f64),
-}
-
-/// What to do when the corrector's quadratic has no real root.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum ComplexRootPolicy {
-    /// Fail the attempt (the driver cuts $\Delta l$).
-    #[default]
-    Cut,
-    /// Use the linearized (Riks) update for this iteration.
-    Linearized,
-}
-
-/// Bookkeeping of the adaptive path switch at converged increments (spec §4.3).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum PathSwitch {
-    /// Carry the out-of-balance into the next increment.
-    #[default]
-    A,
-    /// Re-solve the increment with the new flags until no flag changes (at most `max_passes`
-    /// re-solves; spec: 3), then commit.
-    B { max_passes: usize },
-}
-
-/// How a converged increment that turns back onto the traced path is detected and rejected.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum ReversalCheck {
-    /// Accept every converged increment.
-    Off,
-    /// Reject if $\Delta u_k^TW\Delta u_{k-1}<0$.
-    Direction,
-    /// Reject if the released energy $\Delta G=\tfrac12(P_c\Delta v-\Delta P\,v_c)<-\eta\,\tfrac12|P_cv_c|$.
-    Energy { eta: f64 },
-}
-
-/// Arc-length options (defaults: spec PROPOSAL values).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ArcLengthOptions {
-    /// $\psi$: 0 cylindrical, 1 spherical.
-    pub psi: f64,
-    pub initial: InitialStep,
-    /// $\Delta l_{min}/\Delta l_0$.
-    pub min_ratio: f64,
-    /// $\Delta l_{max}/\Delta l_0$.
-    pub max_ratio: f64,
-    /// $N_d$.
-    pub desired_iterations: usize,
-    /// Largest step growth per increment.
-    pub max_growth: f64,
-    pub sign_rule: SignRule,
-    /// Retry a failed increment once with the opposite predictor sign before cutting.
-    pub retry_opposite: bool,
-    pub tangent: TangentPolicy,
-    pub convergence: Convergence,
-    pub complex_roots: ComplexRootPolicy,
-    pub path_switch: PathSwitch,
-    /// Centre the constraint on the linearly equilibrated committed point (see the module docs).
-    pub recentre: bool,
-    /// Rejection of increments that retrace the path (see the module docs).
-    pub reversal: ReversalCheck,
-}
-
-impl Default for ArcLengthOptions {
-    fn default() -> Self {
-        Self {
-            psi: 0.0,
-            initial: InitialStep::LoadFactor(0.1),
-            min_ratio: 1.0 / 4096.0,
-            max_ratio: 4.0,
-            desired_iterations: 6,
-            max_growth: 2.0,
-            sign_rule: SignRule::default(),
-            retry_opposite: true,
-            tangent: TangentPolicy::Full,
-            convergence: Convergence::default(),
-            complex_roots: ComplexRootPolicy::Cut,
-            path_switch: PathSwitch::B { max_passes: 3 },
-            recentre: true,
-            reversal: ReversalCheck::Energy { eta: 1e-3 },
-        }
-    }
-}
 
 /// The arc-length stepper. See the module documentation.
 #[derive(Clone, Debug, Default)]
@@ -186,17 +77,6 @@ pub struct ArcLength {
     reactions: Vec<f64>,
 }
 
-/// Dot products of one corrector step, in one sweep.
-struct Dots {
-    bb: f64,
-    bd: f64,
-    bv: f64,
-    vv: f64,
-    vd: f64,
-    dd: f64,
-    rd: f64,
-}
-
 impl ArcLength {
     pub fn new(options: ArcLengthOptions) -> Self {
         Self {
@@ -208,39 +88,6 @@ impl ArcLength {
     /// Reference arc length $\Delta l_0$ (0 before the first attempt).
     pub fn initial_length(&self) -> f64 {
         self.dl0
-    }
-
-    fn dots(&self) -> Dots {
-        let (b, du, c, dr, w) = (
-            &self.tan.du_bar,
-            &self.du,
-            &self.centre,
-            &self.du_r,
-            &self.w,
-        );
-        let mut o = Dots {
-            bb: 0.0,
-            bd: 0.0,
-            bv: 0.0,
-            vv: 0.0,
-            vd: 0.0,
-            dd: 0.0,
-            rd: 0.0,
-        };
-        for i in 0..b.len() {
-            let wi = w[i];
-            // Increment measured from the constraint's centre.
-            let d = du[i] - c[i];
-            let v = d + dr[i];
-            o.bb += wi * b[i] * b[i];
-            o.bd += wi * b[i] * d;
-            o.bv += wi * b[i] * v;
-            o.vv += wi * v * v;
-            o.vd += wi * v * d;
-            o.dd += wi * d * d;
-            o.rd += wi * dr[i] * d;
-        }
-        o
     }
 
     /// Computes the correction $\delta u$ (into `corr`) and $\delta\lambda$ for the residual in `r`.
@@ -262,54 +109,32 @@ impl ArcLength {
         } else {
             0.0
         };
-        let o = self.dots();
-        let dlam = self.dlam;
-        let a1 = o.bb + psi2 * qq;
-        let a2 = 2.0 * o.bv + 2.0 * psi2 * dlam * qq;
-        let a3 = o.vv + psi2 * dlam * dlam * qq - dl * dl;
-        let disc = a2 * a2 - 4.0 * a1 * a3;
-        let linearized = || {
-            let den = o.bd + psi2 * dlam * qq;
-            if den != 0.0 && den.is_finite() {
-                Ok(-o.rd / den)
-            } else {
-                Err(SolveError::NotConverged {
-                    increment: k,
-                    iterations: it,
-                    residual: norm2(&self.r),
-                    reason: Failure::ComplexRoots,
-                })
-            }
+        let o = Dots::sweep(
+            &self.tan.du_bar,
+            &self.du,
+            &self.centre,
+            &self.du_r,
+            &self.w,
+        );
+        let complex = || SolveError::NotConverged {
+            increment: k,
+            iterations: it,
+            residual: norm2(&self.r),
+            reason: Failure::ComplexRoots,
         };
-        let x = if !(a1 > 0.0 && a1.is_finite()) {
-            return Err(SolveError::singular(
-                "K_T^-1 q_hat vanishes in the arc-length norm",
-            ))
-            .map_err(|e| e.located(k, it));
-        } else if disc < 0.0 {
-            match self.options.complex_roots {
-                ComplexRootPolicy::Cut => {
-                    return Err(SolveError::NotConverged {
-                        increment: k,
-                        iterations: it,
-                        residual: norm2(&self.r),
-                        reason: Failure::ComplexRoots,
-                    });
+        if !(o.bb + psi2 * qq > 0.0 && (o.bb + psi2 * qq).is_finite()) {
+            return Err(
+                SolveError::singular("K_T^-1 q_hat vanishes in the arc-length norm").located(k, it),
+            );
+        }
+        let x = match o.min_angle_root(self.dlam, psi2, qq, dl) {
+            Some(x) => x,
+            None => match self.options.complex_roots {
+                ComplexRootPolicy::Cut => return Err(complex()),
+                ComplexRootPolicy::Linearized => {
+                    o.linearized(self.dlam, psi2, qq).ok_or_else(complex)?
                 }
-                ComplexRootPolicy::Linearized => linearized()?,
-            }
-        } else {
-            // Stable roots of a1 x² + a2 x + a3.
-            let sq = disc.sqrt();
-            let qr = -0.5 * (a2 + a2.signum() * sq);
-            let (x1, x2) = if qr != 0.0 {
-                (qr / a1, a3 / qr)
-            } else {
-                (0.0, 0.0)
-            };
-            // Minimum angle: maximize (v + x b)^T W Δu + ψ² Δλ (Δλ + x) q̂ᵀq̂.
-            let score = |x: f64| o.vd + x * o.bd + psi2 * dlam * (dlam + x) * qq;
-            if score(x1) >= score(x2) { x1 } else { x2 }
+            },
         };
         for i in 0..self.corr.len() {
             self.corr[i] = self.du_r[i] + x * self.tan.du_bar[i];
@@ -388,66 +213,6 @@ impl ArcLength {
             reason: Failure::MaxIterations,
         })
     }
-
-    /// Fixed-λ Newton iterations from $u_c+\delta u_{R0}$ until the residual test holds; leaves the
-    /// equilibration displacement in `centre` and the tangent refreshed at the equilibrated point.
-    /// Returns the residual evaluations used.
-    fn equilibrate<P: StaticProblem>(
-        &mut self,
-        p: &mut P,
-        st: &SolverState,
-        times: &mut PhaseTimes,
-        k: usize,
-    ) -> Result<usize, SolveError> {
-        let conv = self.options.convergence;
-        let mut mon = DivergenceMonitor::default();
-        let mut r_prev = None;
-        let mut rn = 0.0;
-        self.centre.copy_from_slice(&self.du_r);
-        self.tan.uses = 1;
-        for it in 1..=conv.max_iterations {
-            for i in 0..self.ut.len() {
-                self.ut[i] = st.u[i] + self.centre[i];
-            }
-            timed(&mut times.residual, &mut times.residuals, || {
-                p.residual_into(&self.ut, st.lambda, &mut self.r)
-            })?;
-            check_finite("residual", &self.r)?;
-            rn = norm2(&self.r);
-            if mon.record(rn, conv.divergence_window) {
-                return Err(SolveError::NotConverged {
-                    increment: k,
-                    iterations: it,
-                    residual: rn,
-                    reason: Failure::Diverged,
-                });
-            }
-            let scale =
-                conv.residual_scale(st.lambda.abs() * norm2(&self.tan.qhat), p.reaction_norm());
-            let done = conv.residual_ok(rn, scale);
-            if done || self.options.tangent.refresh(self.tan.uses, rn, r_prev) {
-                self.tan.refresh(p, &self.ut, st.lambda, times, k, it)?;
-            }
-            if done {
-                return Ok(it);
-            }
-            for (c, r) in self.corr.iter_mut().zip(&self.r) {
-                *c = -r;
-            }
-            self.tan.solve(p, Some(&mut self.corr), times)?;
-            for i in 0..self.centre.len() {
-                self.centre[i] += self.corr[i];
-            }
-            self.tan.uses += 1;
-            r_prev = Some(rn);
-        }
-        Err(SolveError::NotConverged {
-            increment: k,
-            iterations: conv.max_iterations,
-            residual: rn,
-            reason: Failure::MaxIterations,
-        })
-    }
 }
 
 impl<P: StaticProblem> Stepper<P> for ArcLength {
@@ -456,44 +221,7 @@ impl<P: StaticProblem> Stepper<P> for ArcLength {
     }
 
     fn validate(&self) -> Result<(), SolveError> {
-        let o = &self.options;
-        let bad = |name, value: f64, reason| {
-            Err(SolveError::BadOption {
-                name,
-                value,
-                reason,
-            })
-        };
-        if !(o.psi >= 0.0 && o.psi.is_finite()) {
-            return bad("psi", o.psi, "must be finite and >= 0");
-        }
-        match o.initial {
-            InitialStep::Length(l) if !(l > 0.0 && l.is_finite()) => {
-                return bad("initial length", l, "must be finite and > 0");
-            }
-            InitialStep::LoadFactor(d) if !(d != 0.0 && d.is_finite()) => {
-                return bad("initial load factor", d, "must be finite and nonzero");
-            }
-            _ => {}
-        }
-        if !(o.min_ratio > 0.0 && o.min_ratio <= 1.0) {
-            return bad("min_ratio", o.min_ratio, "must be in (0, 1]");
-        }
-        if !(o.max_ratio >= 1.0 && o.max_ratio.is_finite()) {
-            return bad("max_ratio", o.max_ratio, "must be finite and >= 1");
-        }
-        if o.desired_iterations == 0 {
-            return bad("desired_iterations", 0.0, "must be >= 1");
-        }
-        if !(o.max_growth >= 1.0 && o.max_growth.is_finite()) {
-            return bad("max_growth", o.max_growth, "must be finite and >= 1");
-        }
-        if let PathSwitch::B { max_passes: 0 } = o.path_switch {
-            return bad("path_switch.max_passes", 0.0, "must be >= 1");
-        }
-        o.sign_rule.validate()?;
-        o.tangent.validate()?;
-        o.convergence.validate()
+        self.options.validate()
     }
 
     fn prepare(&mut self, p: &P) {
@@ -660,16 +388,13 @@ impl<P: StaticProblem> Stepper<P> for ArcLength {
         let (mut iterations, mut norms) = self.iterate(p, st, dl, times, k, e0, false)?;
         iterations += pre_iterations;
         let reversed = st.increment > 0
-            && match self.options.reversal {
-                ReversalCheck::Off => false,
-                ReversalCheck::Direction => wdot(&self.w, &self.du, &st.last_du) < 0.0,
-                ReversalCheck::Energy { eta } => {
-                    let (c, n) = (st.measures, p.measures());
-                    let released =
-                        0.5 * (c.load * (n.control - c.control) - (n.load - c.load) * c.control);
-                    released < -eta * 0.5 * (c.load * c.control).abs()
-                }
-            };
+            && self.options.reversal.reversed(
+                &self.w,
+                &self.du,
+                &st.last_du,
+                &st.measures,
+                &p.measures(),
+            );
         if reversed {
             return Err(SolveError::NotConverged {
                 increment: k,

@@ -24,13 +24,22 @@
 //!
 //! The adaptive path switch (spec §4.3) runs at converged increments through
 //! [`StaticProblem::commit`]; option A carries the resulting out-of-balance into the next
-//! increment, option B re-runs the corrector of the same increment until no flag changes
-//! ([`PathSwitch`]).
+//! increment (where it is removed at fixed λ before the arc-length step), option B re-solves the
+//! same increment with the new flags ([`StaticProblem::adopt_flags`]) until no flag changes
+//! ([`PathSwitch`]; the arc-length default is B, see [`arc_length`] for the evidence).
+//! Arc-length increments that converge back onto the path already traced (negative released
+//! energy) are rejected ([`ReversalCheck`], [`constraint`]).
+//!
+//! [`lattice::LatticeProblem`] is the LDPM lattice as a [`StaticProblem`]: a
+//! [`System`](crate::assembly::System) (model, DOF map with supports, prescribed pattern and platen
+//! ties, reference load), a Jacobian backend, a linear solver and the committed histories; $\hat q$
+//! comes from one forward-mode directional derivative.
 //!
 //! Errors are values ([`SolveError`]); a failed run returns a [`RunReport`] that says where and why
 //! it stopped, after the observers saw every converged increment.
 
 pub mod arc_length;
+pub mod constraint;
 pub mod convergence;
 pub mod driver;
 pub mod lattice;
@@ -41,11 +50,12 @@ pub mod sign;
 pub mod state;
 pub mod tangent;
 
-pub use arc_length::{
-    ArcLength, ArcLengthOptions, ComplexRootPolicy, InitialStep, PathSwitch, ReversalCheck,
-};
+pub use arc_length::{ArcLength, ArcLengthOptions, InitialStep, PathSwitch};
+pub use constraint::{ComplexRootPolicy, ReversalCheck};
 pub use convergence::{Convergence, IterationNorms};
-pub use driver::{CutBack, Driver, DriverOptions, RunReport, StopReason, Termination};
+pub use driver::{
+    CutBack, Driver, DriverOptions, RunReport, StepReport, Stepper, StopReason, Termination,
+};
 pub use newton::{DisplacementControl, DisplacementControlOptions};
 pub use observe::{AttemptFailure, CsvObserver, IncrementRecord, Observer, PhaseTimes, Recorder};
 pub use problem::{DeterminantSign, Measures, StaticProblem};
