@@ -106,3 +106,55 @@ pub enum SceneError {
         reason: String,
     },
 }
+
+/// Errors of the explicit dynamic solver (spec §7). A non-finite state is a value naming the step and
+/// the DOF where it appeared.
+#[derive(Debug, Error)]
+pub enum DynamicsError {
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// A solver option is out of range; `name` is the option.
+    #[error("dynamics option `{name}` = {value}: {reason}")]
+    BadParameter {
+        name: &'static str,
+        value: f64,
+        reason: String,
+    },
+    /// A mass block (of a node, or of the platen masters) cannot be inverted.
+    #[error("mass of {what}: {reason}")]
+    SingularMass { what: String, reason: String },
+    /// The state became non-finite at `step` (0-based step that produced it).
+    #[error("non-finite {what} at step {step} (t = {time:e} s), {dof}")]
+    NonFinite {
+        what: &'static str,
+        step: usize,
+        time: f64,
+        dof: DofName,
+    },
+}
+
+/// A DOF named for humans: node and component, or a platen master's component.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DofName {
+    /// Component `component` (0–5: $u_x,u_y,u_z,\theta_x,\theta_y,\theta_z$) of node `node`.
+    Node { node: usize, component: usize },
+    /// Component `component` of rigid master `master`.
+    Master { master: usize, component: usize },
+}
+
+impl std::fmt::Display for DofName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        const C: [&str; 6] = ["u_x", "u_y", "u_z", "theta_x", "theta_y", "theta_z"];
+        match *self {
+            Self::Node { node, component } => {
+                write!(
+                    f,
+                    "node {node} {} (DOF {})",
+                    C[component],
+                    6 * node + component
+                )
+            }
+            Self::Master { master, component } => write!(f, "master {master} {}", C[component]),
+        }
+    }
+}

@@ -13,6 +13,7 @@
 //! - [`kinematics`]: rigid-body jump, facet strains, forces, B operator, facet stiffness (spec §2);
 //! - [`material`]: facet constitutive laws (spec §3–4);
 //! - [`model`]: the internal force vector assembled over tetrahedra;
+//! - [`dynamics`]: explicit central-difference solver (masses, stable step, energies; spec §7);
 //! - [`lattice`]: small structured lattices for examples and tests;
 //! - [`uniaxial`]: uniaxial elastic compression of a box lattice (apparent E and ν);
 //! - [`scene`]: TOML scenes (specimen, particles, material) with located errors;
@@ -32,6 +33,7 @@
 //! ```
 
 pub mod assembly;
+pub mod dynamics;
 pub mod error;
 pub mod geometry;
 pub mod io;
@@ -47,7 +49,7 @@ pub mod scene;
 pub mod tessellation;
 pub mod uniaxial;
 
-pub use error::{MaterialError, MeshError, ModelError};
+pub use error::{DynamicsError, MaterialError, MeshError, ModelError};
 pub use material::{FacetLaw, FacetStrain};
 pub use mesh::{Node, TetMesh};
 pub use model::Model;
