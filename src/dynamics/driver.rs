@@ -45,7 +45,8 @@ pub struct RunReport {
     pub dt: f64,
     /// Largest load $P$ (in the direction of the control velocity: largest $\mathrm{sign}(v)P$).
     pub peak_load: f64,
-    /// Largest relative energy error over the steps.
+    /// Largest relative energy error over the steps. The first steps of a run from rest usually
+    /// set it (all energy terms are tiny there); the last record's error describes the run.
     pub max_relative_energy_error: f64,
     /// The last record (also delivered to the observer).
     pub last: OutputRecord,
