@@ -4,7 +4,8 @@
 
 use ldpm::assembly::{DofConstraint, DofMapBuilder};
 use ldpm::dynamics::{
-    CentralDifference, ExplicitOptions, OutputRecord, Parallelism, Termination, VelocityRamp, run,
+    CentralDifference, ExplicitOptions, OutputRecord, Parallelism, Termination, UpdateScheme,
+    VelocityRamp, run,
 };
 use ldpm::lattice::block_lattice;
 use ldpm::material::{On, TalkLaw, TalkOptions, TalkParams};
@@ -80,8 +81,14 @@ fn explicit_steps_allocate_nothing() {
         .build()
         .unwrap();
     pool.broadcast(|_| ());
-    for par in [Parallelism::Serial, Parallelism::Rayon] {
+    for (par, update) in [
+        (Parallelism::Serial, UpdateScheme::Separate),
+        (Parallelism::Rayon, UpdateScheme::Separate),
+        (Parallelism::Serial, UpdateScheme::Fused),
+        (Parallelism::Rayon, UpdateScheme::Fused),
+    ] {
         let opts = ExplicitOptions {
+            update,
             control: VelocityRamp {
                 velocity: 200.0,
                 ramp_steps: 50,
@@ -117,8 +124,8 @@ fn explicit_steps_allocate_nothing() {
                 (sum, report.steps, peak)
             })
         });
-        println!("{par:?}: {allocations} allocations in 400 steps (loads {loads:?})");
+        println!("{par:?} {update:?}: {allocations} allocations in 400 steps (loads {loads:?})");
         assert!(loads.0.is_finite() && loads.0 != 0.0 && loads.1 == 100 && loads.2 > 0.0);
-        assert_eq!(allocations, 0, "{par:?}: steps allocated");
+        assert_eq!(allocations, 0, "{par:?} {update:?}: steps allocated");
     }
 }

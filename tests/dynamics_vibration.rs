@@ -15,7 +15,7 @@
 use ldpm::assembly::{DofMap, DofMapBuilder};
 use ldpm::dynamics::{
     CentralDifference, ExplicitOptions, MassLumping, NodalMass, Parallelism, ReducedMass, TimeStep,
-    VelocityRamp, max_frequency_power,
+    UpdateScheme, VelocityRamp, max_frequency_power,
 };
 use ldpm::error::{DofName, DynamicsError};
 use ldpm::lattice::block_lattice;
@@ -254,9 +254,10 @@ fn parallel_loops_give_identical_results_for_one_and_two_threads() {
     }
     let map = b.build().unwrap();
     // fast tension: the peak strain σ_t/E0 ≈ 4.6e-5 is passed after ~150 steps
-    let run = |par: Parallelism| {
+    let run = |par: Parallelism, update: UpdateScheme| {
         let opts = ExplicitOptions {
             parallelism: par,
+            update,
             control: VelocityRamp {
                 velocity: 400.0,
                 ramp_steps: 50,
@@ -277,29 +278,46 @@ fn parallel_loops_give_identical_results_for_one_and_two_threads() {
             switched,
         )
     };
-    let serial = run(Parallelism::Serial);
     let pool = |n| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
             .unwrap()
     };
-    let one = pool(1).install(|| run(Parallelism::Rayon));
-    let two = pool(2).install(|| run(Parallelism::Rayon));
     let virgin = model.initial_history();
-    let damaged = serial.1.iter().zip(&virgin).filter(|(h, v)| h != v).count();
-    println!(
-        "{} of {} facets left their virgin state, {} switches, load {:.1} N",
-        damaged,
-        virgin.len(),
-        serial.3,
-        serial.2.load
-    );
-    assert!(damaged > 0, "the run should reach the nonlinear range");
-    // bit-identical: per-tet buffers scattered in tet order, facet updates independent
-    for (name, other) in [("1 thread", &one), ("2 threads", &two)] {
-        assert!(serial.0 == other.0, "{name}: displacements differ");
-        assert!(serial.1 == other.1, "{name}: histories differ");
-        assert!(serial.2 == other.2, "{name}: records differ");
+    let mut finals = Vec::new();
+    for scheme in [UpdateScheme::Separate, UpdateScheme::Fused] {
+        let serial = run(Parallelism::Serial, scheme);
+        let one = pool(1).install(|| run(Parallelism::Rayon, scheme));
+        let two = pool(2).install(|| run(Parallelism::Rayon, scheme));
+        let damaged = serial.1.iter().zip(&virgin).filter(|(h, v)| h != v).count();
+        println!(
+            "{scheme:?}: {} of {} facets left their virgin state, {} switches, load {:.2} N",
+            damaged,
+            virgin.len(),
+            serial.3,
+            serial.2.load
+        );
+        assert!(damaged > 0, "the run should reach the nonlinear range");
+        // bit-identical: per-tet buffers scattered in tet order, facet updates independent
+        for (name, other) in [("1 thread", &one), ("2 threads", &two)] {
+            assert!(
+                serial.0 == other.0,
+                "{scheme:?}, {name}: displacements differ"
+            );
+            assert!(serial.1 == other.1, "{scheme:?}, {name}: histories differ");
+            assert!(serial.2 == other.2, "{scheme:?}, {name}: records differ");
+        }
+        finals.push(serial.2);
     }
+    // the two schemes differ only at the steps where a facet switches path (one step's stress on
+    // the old vs the new path), and a switch happens where the two paths meet (spec §4.3), so the
+    // difference is a small fraction of one step's stress increment on a few facets
+    let (a, b) = (finals[0], finals[1]);
+    let rel = (a.load - b.load).abs() / a.load.abs();
+    println!(
+        "separate vs fused: load {:.3} vs {:.3} N ({rel:.1e})",
+        a.load, b.load
+    );
+    assert!(rel < 1e-6, "separate {} vs fused {}", a.load, b.load);
 }

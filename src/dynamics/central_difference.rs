@@ -23,7 +23,8 @@
 //!
 //! **Constitutive updates are explicit**: at every step the internal forces are evaluated at $u^n$
 //! with the committed histories, then the trial histories at $u^n$ are computed and committed by a
-//! swap (two preallocated buffers), so step $n+1$ sees the history of step $n$.
+//! swap (two preallocated buffers), so step $n+1$ sees the history of step $n$. Optionally one fused
+//! pass does both ([`UpdateScheme`](super::forces::UpdateScheme)).
 //!
 //! **Time step**: [`TimeStep::Auto`] takes $f_s\cdot2/\omega_{bound}$ from
 //! [`frequency_bound`](super::time_step::frequency_bound) (safety $f_s=0.8$); optional mass scaling
@@ -33,7 +34,10 @@
 //! nothing.
 
 use super::energy::{Energies, EnergyAccount, StepWork, trapezoid};
-use super::forces::{ForceScratch, Parallelism, internal_forces, update_histories};
+use super::forces::{
+    ForceScratch, Parallelism, UpdateScheme, fused_forces_and_histories, internal_forces,
+    update_histories,
+};
 use super::mass::{MassLumping, NodalMass, ReducedMass, reduced_dof_name};
 use super::time_step::{BoundMethod, FrequencyBound, frequency_bound, mass_scaling_factors};
 use crate::assembly::DofMap;
@@ -95,6 +99,8 @@ pub struct ExplicitOptions {
     pub damping: f64,
     pub control: VelocityRamp,
     pub parallelism: Parallelism,
+    /// Separate force and history passes (default) or one fused pass.
+    pub update: UpdateScheme,
 }
 
 impl Default for ExplicitOptions {
@@ -108,6 +114,7 @@ impl Default for ExplicitOptions {
             damping: 0.0,
             control: VelocityRamp::default(),
             parallelism: Parallelism::Serial,
+            update: UpdateScheme::Separate,
         }
     }
 }
@@ -201,6 +208,7 @@ pub struct CentralDifference<'a, L: FacetLaw> {
     velocity: f64,
     ramp_time: f64,
     par: Parallelism,
+    scheme: UpdateScheme,
     /// $\hat m=T^TM\hat u$ and the applied forces $f_{ext,r}$ (reduced).
     m_hat: Vec<f64>,
     f_ext: Vec<f64>,
@@ -220,7 +228,7 @@ pub struct CentralDifference<'a, L: FacetLaw> {
     v0: Vec<f64>,
     committed: Vec<L::History>,
     trial: Vec<L::History>,
-    scratch: ForceScratch,
+    scratch: ForceScratch<L::History>,
     energy: EnergyAccount,
     last: OutputRecord,
 }
@@ -311,6 +319,7 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
             velocity: options.control.velocity,
             ramp_time: options.control.ramp_steps as f64 * dt,
             par: options.parallelism,
+            scheme: options.update,
             m_hat,
             f_ext: vec![0.0; nr],
             pattern,
@@ -325,7 +334,7 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
             v0: vec![0.0; nr],
             committed,
             trial,
-            scratch: ForceScratch::new(model, options.parallelism),
+            scratch: ForceScratch::new(model, options.parallelism, options.update),
             energy: EnergyAccount::default(),
             last: OutputRecord::default(),
             mass,
@@ -404,22 +413,36 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
         let lam_acc = (lam_n - 2.0 * lam + lam_p) / (dt * dt);
         let lam_vel = (lam_n - lam_p) / (2.0 * dt);
 
-        // forces at u^n with the history of step n−1, then the explicit commit at u^n
-        internal_forces(
-            self.model,
-            &self.u[CUR],
-            &self.committed,
-            self.par,
-            &mut self.scratch,
-            &mut self.f_int,
-        );
-        let switched = update_histories(
-            self.model,
-            &self.u[CUR],
-            &self.committed,
-            &mut self.trial,
-            self.par,
-        );
+        // forces at u^n with the history of step n−1, then the explicit commit at u^n (or both
+        // from one law update per facet)
+        let switched = match self.scheme {
+            UpdateScheme::Separate => {
+                internal_forces(
+                    self.model,
+                    &self.u[CUR],
+                    &self.committed,
+                    self.par,
+                    &mut self.scratch,
+                    &mut self.f_int,
+                );
+                update_histories(
+                    self.model,
+                    &self.u[CUR],
+                    &self.committed,
+                    &mut self.trial,
+                    self.par,
+                )
+            }
+            UpdateScheme::Fused => fused_forces_and_histories(
+                self.model,
+                &self.u[CUR],
+                &self.committed,
+                &mut self.trial,
+                self.par,
+                &mut self.scratch,
+                &mut self.f_int,
+            ),
+        };
         std::mem::swap(&mut self.committed, &mut self.trial);
 
         // g_r = f_ext − Tᵀ f_int − m̂ (λ̈ + ζ λ̇);  a = M_r⁻¹ g_r

@@ -50,7 +50,7 @@ pub use central_difference::{
 };
 pub use driver::{Observer, RunReport, Silent, StopReason, Termination, run};
 pub use energy::{Energies, EnergyAccount};
-pub use forces::Parallelism;
+pub use forces::{Parallelism, UpdateScheme};
 pub use mass::{MassLumping, NodalMass, ReducedMass};
 pub use time_step::{
     BoundMethod, FrequencyBound, PowerIteration, frequency_bound, mass_scaling_factors,
