@@ -24,10 +24,10 @@
 //! **Constitutive updates are explicit**: at every step the internal forces are evaluated at $u^n$
 //! with the committed histories, then the trial histories at $u^n$ are computed and committed by a
 //! swap (two preallocated buffers), so step $n+1$ sees the history of step $n$. Optionally one fused
-//! pass does both ([`UpdateScheme`](super::forces::UpdateScheme)).
+//! pass does both ([`UpdateScheme`]).
 //!
 //! **Time step**: [`TimeStep::Auto`] takes $f_s\cdot2/\omega_{bound}$ from
-//! [`frequency_bound`](super::time_step::frequency_bound) (safety $f_s=0.8$); optional mass scaling
+//! [`frequency_bound`] (safety $f_s=0.8$); optional mass scaling
 //! brings the bound to a requested step and reports the added mass.
 //!
 //! Every buffer is allocated in [`CentralDifference::new`]; [`CentralDifference::step`] allocates

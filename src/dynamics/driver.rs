@@ -97,12 +97,12 @@ pub fn run<L: FacetLaw, O: Observer + ?Sized>(
             reason: "needs a target control, an end time or a finite max_steps".into(),
         });
     }
-    let direction = {
-        let v = stepper.control_at(1.0) - stepper.control_at(0.0);
-        if v < 0.0 { -1.0 } else { 1.0 }
-    };
+    let velocity = stepper.control_at(1.0) - stepper.control_at(0.0);
+    let direction = if velocity < 0.0 { -1.0 } else { 1.0 };
     if let Some(target) = termination.target_control
-        && !(target.is_finite() && target * direction > stepper.record().control * direction)
+        && !(target.is_finite()
+            && velocity != 0.0
+            && (target - stepper.record().control) * velocity > 0.0)
     {
         return Err(DynamicsError::BadParameter {
             name: "target_control",

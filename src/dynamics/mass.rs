@@ -2,7 +2,7 @@
 //!
 //! **Node blocks.** The cell of node $i$ moves rigidly with $\dot u_i+\dot\theta_i\times r$, so its kinetic
 //! energy is $\tfrac12\dot Q_i^TM_i\dot Q_i$ with the 6×6 block of spec §1.8,
-//! $$M_i=\begin{bmatrix}m_iI&-[S_i]_\times\\ [S_i]_\times&J_i\end{bmatrix}$$
+//! $$M_i=\begin{bmatrix}m_iI&-\[S_i\]_\times\\ \[S_i\]_\times&J_i\end{bmatrix}$$
 //! (from [`Tessellation::mass_blocks`]). The global mass $M=\mathrm{diag}(M_1,\dots,M_N)$ is block
 //! diagonal. [`MassLumping::Block`] (default) keeps the full blocks: they are exact for the rigid cell
 //! and inverting a 6×6 per node once at setup is cheap. [`MassLumping::Diagonal`] keeps
