@@ -55,7 +55,7 @@ use crate::tessellation::Cell;
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 
 /// Which upper bounds of $\omega^2_{max}$ to compute.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -150,7 +150,8 @@ pub fn frequency_bound<L: FacetLaw>(
 ) -> Result<FrequencyBound, DynamicsError> {
     let n_nodes = model.n_nodes();
     // exact node-pair blocks of K
-    let mut blocks: HashMap<(u32, u32), [[f64; 6]; 6]> = HashMap::new();
+    // ordered map: the row sums are accumulated in a fixed order, so Δt is bit-reproducible
+    let mut blocks: BTreeMap<(u32, u32), [[f64; 6]; 6]> = BTreeMap::new();
     for (k, f) in model.tess.facets.iter().enumerate() {
         let kk = elastic_facet_stiffness(model, k);
         for (p, np) in [(0usize, f.i), (1, f.j)] {
