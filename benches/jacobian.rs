@@ -108,3 +108,25 @@ fn colored_ad_k16_blocks_dsatur_tabu(b: Bencher, cells: usize) {
     };
     bench_backend(b, cells, ColoredAd::<16> { coloring });
 }
+
+#[divan::bench(args = SIZES, sample_count = 2)]
+fn colored_ad_k8_largest_first(b: Bencher, cells: usize) {
+    bench_backend(
+        b,
+        cells,
+        ColoredAd::<8> {
+            coloring: ColoringOptions::default(),
+        },
+    );
+}
+
+#[divan::bench(args = SIZES, sample_count = 2)]
+fn colored_ad_k8_blocks_dsatur_tabu(b: Bencher, cells: usize) {
+    bench_backend(
+        b,
+        cells,
+        ColoredAd::<8> {
+            coloring: ColoringOptions::best(),
+        },
+    );
+}

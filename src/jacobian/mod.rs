@@ -39,6 +39,7 @@ pub mod coloring;
 pub mod element_ad;
 pub mod fd;
 pub mod forward_ad;
+pub mod ordering;
 pub mod state;
 pub mod tabu;
 
