@@ -338,3 +338,31 @@ fn element_tangent_matches_analytic_elastic_stiffness() {
         }
     }
 }
+
+#[test]
+fn numeric_elastic_limit_is_the_talk_laws_boundary() {
+    // The state scaling finds the elastic limit by bisection on the law itself; for the talk's law
+    // in tension–shear it must be the elastic boundary ε₀ = σ₀(ω)/E (spec §3.3), ω = atan(ε_N/(√α ε_T)).
+    let sys = system(talk::<ldpm::material::On>(), [2, 2, 2], 5);
+    let m = &sys.model;
+    let alpha = 0.25f64;
+    let e = 57_180.0;
+    for k in [0usize, 7, 30] {
+        for omega in [1.5f64, 0.9, 0.4, 0.1] {
+            let (en, et) = (omega.sin(), omega.cos() / alpha.sqrt());
+            let s = ldpm::FacetStrain {
+                n: en * 1e-4,
+                m: et * 1e-4,
+                l: 0.0,
+                v: 0.0,
+            };
+            let lim = ldpm::jacobian::state::elastic_limit_along(m, k, &s).unwrap();
+            let want = m.law.sigma0(&m.consts[k], omega) / e;
+            // Bisection to 1e-6 relative.
+            assert!(
+                (lim / want - 1.0).abs() < 2e-6,
+                "facet {k}, ω = {omega}: {lim:e} vs {want:e}"
+            );
+        }
+    }
+}

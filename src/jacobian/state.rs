@@ -7,9 +7,11 @@
 //! and $\epsilon_0$ its *elastic limit along its own strain direction*: the largest multiple $t$ of the
 //! unit direction $\hat\epsilon$ for which the virgin law still answers elastically,
 //! $\sigma(t\hat\epsilon)=D\,t\hat\epsilon$ to a relative $10^{-9}$ — found by bisection on the law
-//! itself, so it needs nothing law-specific. Facet strains are linear in $u$, so the ratio scales
-//! linearly and one scaling hits $S$ exactly. With $S=3$ elastic, transition and softening facets
-//! all occur. A law that never leaves the elastic response (e.g. `Elastic`) has no limit; the field
+//! itself, so it needs nothing law-specific — refined, where a transition curve rounds the corner
+//! (spec §4.2), to the corner: the intersection of the elastic line with the straight tangent line
+//! the response follows beyond the blend. For the talk's law this is $\epsilon_0=\sigma_0(\omega)/E$.
+//! Facet strains are linear in $u$, so the ratio scales linearly and one scaling hits $S$ exactly.
+//! With $S=3$ elastic, transition and softening facets all occur. A law that never leaves the elastic response (e.g. `Elastic`) has no limit; the field
 //! is then scaled to a largest effective strain of $S\times10^{-4}$.
 
 use crate::assembly::{DofMap, DofMapBuilder};
@@ -65,9 +67,10 @@ pub fn effective_strain(e: &FacetStrain<f64>, alpha: f64) -> f64 {
     (e.n * e.n + alpha * (e.m * e.m + e.l * e.l)).sqrt()
 }
 
-/// Elastic limit of facet `k` along the direction of strain `e` (virgin history): the multiple of
-/// the unit effective strain where the law stops answering elastically; `None` if it stays elastic
-/// up to 1 (a unit effective strain is far beyond any concrete limit).
+/// Elastic limit of facet `k` along the direction of strain `e` (virgin history), as an effective
+/// strain: where the law stops answering elastically or, for a corner smoothed by a transition
+/// curve, where the elastic line meets the tangent line beyond the blend (the corner itself);
+/// `None` if the law stays elastic up to a unit effective strain (far beyond any concrete limit).
 pub fn elastic_limit_along<L: FacetLaw>(
     model: &Model<L>,
     k: usize,
@@ -120,7 +123,31 @@ pub fn elastic_limit_along<L: FacetLaw>(
         let mid = 0.5 * (lo + hi);
         if elastic(mid) { lo = mid } else { hi = mid }
     }
-    Some(0.5 * (lo + hi))
+    let ts = 0.5 * (lo + hi);
+    // A smoothed corner (the talk's transition curve, spec §4.2) leaves the elastic line before the
+    // elastic limit and joins a straight tangent line after it: if the response is linear on
+    // [1.5, 2.5]·t_s, the limit is where that line meets the elastic line (exact for the blend,
+    // whose end point ε_int lies on both); otherwise the departure point is the limit (a kink).
+    let eff_stress = |t: f64| {
+        let s = FacetStrain {
+            n: t * dir.n,
+            m: t * dir.m,
+            l: t * dir.l,
+            v: t * dir.v,
+        };
+        let sig = model.law.stress(c, &s, &h);
+        (sig[0] * sig[0] + (sig[1] * sig[1] + sig[2] * sig[2]) / alpha).sqrt()
+    };
+    let (t1, t2, t3) = (1.5 * ts, 2.0 * ts, 2.5 * ts);
+    let (s1, s2, s3) = (eff_stress(t1), eff_stress(t2), eff_stress(t3));
+    if (s1 - 2.0 * s2 + s3).abs() <= 1e-9 * s2.abs() {
+        let slope = (s2 - s1) / (t2 - t1);
+        let t_int = (s1 - slope * t1) / (en - slope);
+        if t_int.is_finite() && (ts..=t1).contains(&t_int) {
+            return Some(t_int);
+        }
+    }
+    Some(ts)
 }
 
 /// The largest facet ratio $\epsilon/\epsilon_0$ of the full field `u` (virgin histories), or, if no
