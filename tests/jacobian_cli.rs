@@ -123,7 +123,7 @@ fn every_backend_writes_its_outputs_and_agrees_with_element_ad() {
     assert_eq!(c["colors"], c["coloring_colors"]);
     assert_eq!(
         c["passes"].as_u64().unwrap(),
-        c["colors"].as_u64().unwrap().div_ceil(8)
+        c["colors"].as_u64().unwrap().div_ceil(16)
     );
     let b = run(
         &dir,

@@ -85,8 +85,9 @@ pub struct Args {
     /// Also factorize (faer sparse LU) and solve one system with the tangent.
     #[arg(long)]
     pub solve: bool,
-    /// Dual directions per pass for `ad` and `colored_ad`: 1, 8 or 16.
-    #[arg(long, default_value_t = 8)]
+    /// Dual directions per pass for `ad` and `colored_ad`: 1, 8 or 16 (16 measured fastest with
+    /// the talk's law).
+    #[arg(long, default_value_t = 16)]
     pub chunk: usize,
     /// Element kernel of `element_ad`.
     #[arg(long, value_enum, default_value_t = Mode::Tet)]
