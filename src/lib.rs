@@ -19,7 +19,8 @@
 //! - [`io`]: VTU output;
 //! - [`assembly`]: DOF map, tangent sparsity pattern, tet → CSC slot map, reduced residual (spec §5.1, §6.3);
 //! - [`jacobian`]: finite differences, plain/colored forward AD, element AD, coloring (spec §6.1–6.5);
-//! - [`linalg`]: sparse LU with symbolic reuse, dense LU (spec §6.6).
+//! - [`linalg`]: sparse LU with symbolic reuse, dense LU (spec §6.6);
+//! - [`solve`]: static solvers — arc-length, displacement control, driver and observers (spec §5).
 //!
 //! ```
 //! use ldpm::{lattice, material::Elastic, model::Model};
@@ -44,6 +45,7 @@ pub mod mesh;
 pub mod model;
 pub mod scalar;
 pub mod scene;
+pub mod solve;
 pub mod tessellation;
 pub mod uniaxial;
 
