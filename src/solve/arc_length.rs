@@ -182,20 +182,8 @@ impl ArcLength {
                 refresh = false;
             }
             let x = self.correction(p, dl, times, k, it)?;
-            let norms = IterationNorms {
-                residual: rn,
-                residual_scale: scale,
-                correction: wdot(&self.w, &self.corr, &self.corr).sqrt(),
-                total: wdot(&self.w, &self.du, &self.du).sqrt(),
-                energy: self
-                    .corr
-                    .iter()
-                    .zip(&self.r)
-                    .map(|(a, b)| a * b)
-                    .sum::<f64>()
-                    .abs(),
-                energy_ref: e0,
-            };
+            let norms =
+                IterationNorms::of_iteration(rn, scale, &self.w, &self.corr, &self.du, &self.r, e0);
             if res_ok && conv.correction_ok(&norms) {
                 return Ok((it, norms));
             }

@@ -122,6 +122,29 @@ pub struct IterationNorms {
     pub energy_ref: f64,
 }
 
+impl IterationNorms {
+    /// The norms of one iteration: residual `r` with norm `residual` and scale `residual_scale`, the
+    /// latest correction `corr`, the increment `du` so far, weights `w` and the energy reference.
+    pub fn of_iteration(
+        residual: f64,
+        residual_scale: f64,
+        w: &[f64],
+        corr: &[f64],
+        du: &[f64],
+        r: &[f64],
+        energy_ref: f64,
+    ) -> Self {
+        Self {
+            residual,
+            residual_scale,
+            correction: super::wdot(w, corr, corr).sqrt(),
+            total: super::wdot(w, du, du).sqrt(),
+            energy: corr.iter().zip(r).map(|(a, b)| a * b).sum::<f64>().abs(),
+            energy_ref,
+        }
+    }
+}
+
 /// Tracks consecutive growth of $\|R\|$.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct DivergenceMonitor {
