@@ -382,7 +382,7 @@ fn platens_bonded_and_normal_only() {
 /// tension run with option A stops after all cut-backs once ~1600 facets switch past the peak.
 /// Run with `cargo test --release --test solve_lattice -- --ignored` (about 10 s).
 #[test]
-#[ignore]
+#[ignore = "evidence for the option-B default, run by .ci/run with --ignored"]
 fn option_a_stops_where_option_b_goes_on() {
     let mut p = tension_block([5, 5, 5], [25.0; 3], 11, talk_law(None));
     let mut st = SolverState::initial(&mut p).unwrap();
