@@ -276,3 +276,45 @@ fn matrix_market_round_trip_is_exact() {
     assert!(e.contains("line 3") && e.contains("outside"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The determinant sign of the simplicial faer LU (kept factors: sign(P_r)·sign(Q)·Π sign(u_jj))
+/// equals the dense LU's on shifted tangents A − s·I whose shifts cross eigenvalues, so both signs
+/// occur; the variants that do not keep their factors report none.
+#[test]
+fn determinant_sign_matches_dense_lu() {
+    let (p, v) = tangent([3, 3, 2]);
+    let diag: Vec<usize> = (0..p.n()).map(|i| p.slot(i, i).unwrap()).collect();
+    let mean = diag.iter().map(|&k| v[k]).sum::<f64>() / p.n() as f64;
+    let mut seen = [false; 2];
+    for frac in [0.0, 0.05, 0.2, 0.5, 0.8, 1.1, 1.7, 2.5] {
+        let mut a = perturbed(&p, &v);
+        for &k in &diag {
+            a[k] -= frac * mean;
+        }
+        let mut dense = DenseLu::new();
+        dense.analyze(&p).unwrap();
+        let mut sparse = FaerLu::new(FaerLuOptions {
+            kind: LuKind::Simplicial,
+            ..Default::default()
+        });
+        sparse.analyze(&p).unwrap();
+        if dense.factorize(&a).is_err() {
+            continue; // a shift that lands on an eigenvalue
+        }
+        sparse.factorize(&a).unwrap();
+        let (sd, _) = dense.determinant_sign().unwrap();
+        let (ss, _) = sparse.determinant_sign().unwrap();
+        assert_eq!(ss, sd, "shift {frac}");
+        seen[(sd < 0) as usize] = true;
+        // the kept factors also solve
+        let b = rhs(p.n());
+        let mut x = b.clone();
+        sparse.solve_in_place(&mut x).unwrap();
+        assert!(relative_residual(&p, &a, &x, &b) < 1e-10);
+    }
+    assert!(seen[0] && seen[1], "both signs must occur: {seen:?}");
+    let mut auto = FaerLu::new(FaerLuOptions::default());
+    auto.analyze(&p).unwrap();
+    auto.factorize(&v).unwrap();
+    assert_eq!(auto.determinant_sign(), None);
+}

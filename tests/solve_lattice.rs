@@ -434,4 +434,20 @@ fn weights_scale_rotations_and_dense_lu_reports_the_determinant_sign() {
     let d = p.determinant_sign().unwrap();
     assert_eq!(d.sign, 1);
     assert!(d.negative_pivots.is_some());
+    // The sparse solver reports the same sign when it keeps its factors (simplicial faer LU), so the
+    // determinant rule is available on lattices of any size; the supernodal variant reports none.
+    use ldpm::linalg::{FaerLu, FaerLuOptions, LuKind};
+    let sys = p.sys;
+    let mut q = LatticeProblem::new(
+        sys,
+        ElementAd::default(),
+        FaerLu::new(FaerLuOptions {
+            kind: LuKind::Simplicial,
+            ..Default::default()
+        }),
+    )
+    .unwrap();
+    q.assemble(&u, 0.0).unwrap();
+    q.factorize().unwrap();
+    assert_eq!(q.determinant_sign().map(|d| d.sign), Some(1));
 }

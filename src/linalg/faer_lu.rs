@@ -12,6 +12,12 @@
 //! *supernodal* numeric LU (chosen by faer for larger 3D problems) builds per-supernode work lists
 //! on every call and does allocate; [`LuKind`] selects the variant.
 //!
+//! Determinant sign (for the classical arc-length sign rule, spec §5.4): with [`LuKind::Simplicial`]
+//! the factorization runs faer's low-level simplicial LU and keeps its factors, so
+//! $\mathrm{sign}\det A=\mathrm{sign}(P_r)\,\mathrm{sign}(Q)\prod_j\mathrm{sign}(u_{jj})$ (from $P_rAQ=LU$, $L$ unit
+//! lower triangular) is available through [`FaerLu::determinant_sign`]. faer's high-level
+//! `NumericLu` (used for `Auto` and `Supernodal`) does not expose $U$, so those variants report `None`.
+//!
 //! Singularity: faer reports a structurally missing pivot; a numerically zero pivot yields
 //! infinities or, after round-off, a tiny pivot. After each factorization one probe solve
 //! $Ax=b$ with a preallocated pseudo-random $b\in[1,2]^n$ gives the condition estimate
@@ -24,6 +30,8 @@
 use super::{LinearSolveError, LinearSolver, check_finite};
 use crate::assembly::SparsityPattern;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::perm::PermRef;
+use faer::sparse::linalg::lu::simplicial::{self, SimplicialLu};
 use faer::sparse::linalg::lu::{LuSymbolicParams, NumericLu, SymbolicLu, factorize_symbolic_lu};
 use faer::sparse::linalg::{LuError, SupernodalThreshold};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
@@ -77,6 +85,37 @@ pub struct FaerLu {
     probe: Vec<f64>,
     probe_rhs: Vec<f64>,
     factored: bool,
+    /// Low-level simplicial factors (kind = Simplicial): LU, row permutation, its inverse.
+    simp: SimplicialLu<usize, f64>,
+    row_fwd: Vec<usize>,
+    row_inv: Vec<usize>,
+    /// Parity of the column ordering (+1/−1), scratch for the row parity, last determinant sign.
+    col_parity: i8,
+    visited: Vec<bool>,
+    det: Option<(i8, usize)>,
+}
+
+/// Parity (+1 even, −1 odd) of a permutation given by its forward array; `visited` is scratch.
+fn parity(fwd: &[usize], visited: &mut [bool]) -> i8 {
+    visited.fill(false);
+    let mut odd = false;
+    for start in 0..fwd.len() {
+        if visited[start] {
+            continue;
+        }
+        let mut len = 0usize;
+        let mut i = start;
+        while !visited[i] {
+            visited[i] = true;
+            i = fwd[i];
+            len += 1;
+        }
+        // a cycle of length L is L−1 transpositions
+        if len % 2 == 0 {
+            odd = !odd;
+        }
+    }
+    if odd { -1 } else { 1 }
 }
 
 impl std::fmt::Debug for FaerLu {
@@ -108,7 +147,25 @@ impl FaerLu {
             probe: Vec::new(),
             probe_rhs: Vec::new(),
             factored: false,
+            simp: SimplicialLu::new(),
+            row_fwd: Vec::new(),
+            row_inv: Vec::new(),
+            col_parity: 1,
+            visited: Vec::new(),
+            det: None,
         }
+    }
+
+    /// Whether the low-level simplicial path (factors kept, determinant sign known) is used.
+    fn keeps_factors(&self) -> bool {
+        self.opts.kind == LuKind::Simplicial
+    }
+
+    /// Sign of $\det A$ and the number of negative pivots $u_{jj}<0$ of the last successful
+    /// factorization; `None` before one or when the factors are not kept (kind ≠ Simplicial).
+    /// A zero pivot gives sign 0.
+    pub fn determinant_sign(&self) -> Option<(i8, usize)> {
+        if self.factored { self.det } else { None }
     }
 
     pub fn options(&self) -> &FaerLuOptions {
@@ -140,10 +197,15 @@ impl FaerLu {
         };
         let sym = factorize_symbolic_lu(self.symbolic_ref(), params).map_err(backend)?;
         let par = self.par();
+        let n = self.n;
         let req = StackReq::any_of(&[
             sym.factorize_numeric_lu_scratch::<f64>(par, Default::default()),
             sym.solve_in_place_scratch::<f64>(1, par),
+            simplicial::factorize_simplicial_numeric_lu_scratch::<usize, f64>(n, n),
+            simplicial::solve_in_place_scratch::<usize, f64>(n, 1, par),
         ]);
+        self.visited.resize(n, false);
+        self.col_parity = parity(sym.col_perm().arrays().0, &mut self.visited);
         if req.unaligned_bytes_required() > self.mem_req.unaligned_bytes_required() {
             self.mem = MemBuffer::try_new(req).map_err(backend)?;
             self.mem_req = req;
@@ -155,8 +217,20 @@ impl FaerLu {
     fn solve_raw(&mut self, rhs: &mut [f64]) {
         let par = self.par();
         let sym = self.symbolic.as_ref().expect("factored");
-        let lu = faer::sparse::linalg::lu::LuRef::new_unchecked(sym, &self.numeric);
         let mat = MatMut::from_column_major_slice_mut(rhs, self.n, 1);
+        if self.keeps_factors() {
+            let rp = PermRef::new_checked(&self.row_fwd, &self.row_inv, self.n);
+            self.simp.solve_in_place_with_conj(
+                rp,
+                sym.col_perm(),
+                Conj::No,
+                mat,
+                par,
+                MemStack::new(&mut self.mem),
+            );
+            return;
+        }
+        let lu = faer::sparse::linalg::lu::LuRef::new_unchecked(sym, &self.numeric);
         lu.solve_in_place_with_conj(Conj::No, mat, par, MemStack::new(&mut self.mem));
     }
 }
@@ -204,18 +278,57 @@ impl LinearSolver for FaerLu {
             values,
         );
         let sym = self.symbolic.as_ref().expect("analysed");
-        match sym.factorize_numeric_lu(
-            &mut self.numeric,
-            a,
-            par,
-            MemStack::new(&mut self.mem),
-            Default::default(),
-        ) {
-            Ok(_) => {}
+        let result = if self.keeps_factors() {
+            self.row_fwd.resize(self.n, 0);
+            self.row_inv.resize(self.n, 0);
+            simplicial::factorize_simplicial_numeric_lu(
+                &mut self.row_fwd,
+                &mut self.row_inv,
+                &mut self.simp,
+                a,
+                sym.col_perm(),
+                MemStack::new(&mut self.mem),
+            )
+        } else {
+            sym.factorize_numeric_lu(
+                &mut self.numeric,
+                a,
+                par,
+                MemStack::new(&mut self.mem),
+                Default::default(),
+            )
+            .map(|_| ())
+        };
+        self.det = None;
+        match result {
+            Ok(()) => {}
             Err(LuError::SymbolicSingular { index }) => {
                 return Err(LinearSolveError::Singular { step: index });
             }
             Err(e) => return Err(backend(e)),
+        }
+        if self.keeps_factors() {
+            let u = self.simp.u_factor_unsorted();
+            let (mut negative, mut zero) = (0usize, false);
+            for j in 0..self.n {
+                let rows = u.symbolic().row_idx_of_col_raw(j);
+                let vals = u.val_of_col(j);
+                let d = rows
+                    .iter()
+                    .zip(vals)
+                    .find(|(r, _)| **r == j)
+                    .map_or(0.0, |(_, v)| *v);
+                zero |= d == 0.0;
+                negative += (d < 0.0) as usize;
+            }
+            let rp = parity(&self.row_fwd, &mut self.visited);
+            let sign = if zero {
+                0
+            } else {
+                let s = rp * self.col_parity;
+                if negative % 2 == 0 { s } else { -s }
+            };
+            self.det = Some((sign, negative));
         }
         if self.opts.check_singular && self.n > 0 {
             let mut probe = std::mem::take(&mut self.probe);

@@ -36,7 +36,15 @@ pub trait DeterminantReport {
     }
 }
 
-impl DeterminantReport for FaerLu {}
+/// Available with `LuKind::Simplicial` (the variant that keeps its factors); `None` otherwise.
+impl DeterminantReport for FaerLu {
+    fn determinant_sign(&self) -> Option<DeterminantSign> {
+        FaerLu::determinant_sign(self).map(|(sign, negative)| DeterminantSign {
+            sign,
+            negative_pivots: Some(negative),
+        })
+    }
+}
 
 impl DeterminantReport for DenseLu {
     fn determinant_sign(&self) -> Option<DeterminantSign> {

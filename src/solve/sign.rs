@@ -184,7 +184,7 @@ pub fn choose(rule: SignRule, x: &SignInputs<'_>) -> Result<SignChoice, SolveErr
     };
     let s: i8 = match rule {
         SignRule::DeterminantSign => det.ok_or_else(|| SolveError::Problem {
-            reason: "the determinant-sign rule needs a linear solver that reports sign(det K)"
+            reason: "the determinant-sign rule needs a linear solver that reports sign(det K) (DenseLu, or FaerLu with kind = Simplicial)"
                 .into(),
         })?,
         SignRule::SecantPath => secant.or(s2).unwrap_or(1),
