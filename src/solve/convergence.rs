@@ -145,6 +145,40 @@ impl IterationNorms {
     }
 }
 
+/// The residual at the trial point $(u+\Delta u,\lambda_t)$ of corrector iteration `it` of increment
+/// `k`: writes the trial displacement into `ut` and the residual into `r` (timed), checks it is finite
+/// and records its norm for divergence detection. Returns $\|R\|_2$.
+pub(crate) fn trial_residual<P: super::problem::StaticProblem>(
+    p: &mut P,
+    u: &[f64],
+    du: &[f64],
+    lt: f64,
+    ut: &mut [f64],
+    r: &mut [f64],
+    times: &mut super::observe::PhaseTimes,
+    mon: &mut DivergenceMonitor,
+    conv: &Convergence,
+    (k, it): (usize, usize),
+) -> Result<f64, super::SolveError> {
+    for i in 0..ut.len() {
+        ut[i] = u[i] + du[i];
+    }
+    super::observe::timed(&mut times.residual, &mut times.residuals, || {
+        p.residual_into(ut, lt, r)
+    })?;
+    super::check_finite("residual", r)?;
+    let rn = super::norm2(r);
+    if mon.record(rn, conv.divergence_window) {
+        return Err(super::SolveError::NotConverged {
+            increment: k,
+            iterations: it,
+            residual: rn,
+            reason: super::Failure::Diverged,
+        });
+    }
+    Ok(rn)
+}
+
 /// Tracks consecutive growth of $\|R\|$.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct DivergenceMonitor {

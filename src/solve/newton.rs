@@ -23,13 +23,13 @@
 //! [`super::arc_length`] (options A and B).
 
 use super::arc_length::PathSwitch;
-use super::convergence::{Convergence, DivergenceMonitor, IterationNorms};
+use super::convergence::{Convergence, DivergenceMonitor, IterationNorms, trial_residual};
 use super::driver::{StepReport, Stepper};
 use super::observe::{PhaseTimes, timed};
 use super::problem::StaticProblem;
 use super::state::SolverState;
 use super::tangent::{Tangent, TangentPolicy};
-use super::{Failure, SolveError, check_finite, norm2, wdot};
+use super::{Failure, SolveError, norm2, wdot};
 
 /// Displacement-control options.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -106,22 +106,18 @@ impl DisplacementControl {
         let mut r_prev = None;
         let mut rn = 0.0;
         for it in 1..=conv.max_iterations {
-            for i in 0..self.ut.len() {
-                self.ut[i] = st.u[i] + self.du[i];
-            }
-            timed(&mut times.residual, &mut times.residuals, || {
-                p.residual_into(&self.ut, lt, &mut self.r)
-            })?;
-            check_finite("residual", &self.r)?;
-            rn = norm2(&self.r);
-            if mon.record(rn, conv.divergence_window) {
-                return Err(SolveError::NotConverged {
-                    increment: k,
-                    iterations: it,
-                    residual: rn,
-                    reason: Failure::Diverged,
-                });
-            }
+            rn = trial_residual(
+                p,
+                &st.u,
+                &self.du,
+                lt,
+                &mut self.ut,
+                &mut self.r,
+                times,
+                &mut mon,
+                &conv,
+                (k, it),
+            )?;
             let scale = conv.residual_scale(lt.abs() * norm2(&self.tan.qhat), p.reaction_norm());
             let res_ok = conv.residual_ok(rn, scale);
             if !res_ok && (refresh || self.options.tangent.refresh(self.tan.uses, rn, r_prev)) {
