@@ -11,11 +11,12 @@
 //! newtons; arc-length (cylindrical, collaborative sign rule, path switch B) on the load factor,
 //! control = the platen's deflection.
 //!
-//! Run: `cargo run --release --example three_point_bending [-- --d0 6 --modified --option-a]`.
+//! Run: `cargo run --release --example three_point_bending [-- --d0 6 --modified --option-a --law-tangent]`
+//! (`--law-tangent`: element AD in law mode, Bᵀ D_t B, instead of 24-direction AD of the tet kernel).
 
 use ldpm::assembly::{DofConstraint, DofMapBuilder, System};
 use ldpm::geometry::{AggregateVolume, Fuller, GeometrySpec, Specimen, generate};
-use ldpm::jacobian::ElementAd;
+use ldpm::jacobian::{ElementAd, ElementMode};
 use ldpm::linalg::{FaerLu, FaerLuOptions};
 use ldpm::material::{TalkLaw, TalkOptions, TalkParams};
 use ldpm::model::Model;
@@ -64,6 +65,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let d0 = value("--d0", 6.0);
     let modified = args.iter().any(|a| a == "--modified");
     let option_a = args.iter().any(|a| a == "--option-a");
+    let law_tangent = args.iter().any(|a| a == "--law-tangent");
 
     let spec = GeometrySpec::new(
         Specimen::gregoire_beam(50.0, 0.5),
@@ -134,7 +136,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     sys.set_load_reduced(&q)?;
     let mut p = LatticeProblem::new(
         sys,
-        ElementAd::default(),
+        ElementAd {
+            mode: if law_tangent {
+                ElementMode::Law
+            } else {
+                ElementMode::Tet
+            },
+        },
         FaerLu::new(FaerLuOptions::default()),
     )?;
     p.set_control(Control(vec![(ControlDof::Unknown(uz), -1.0)]))?;
