@@ -37,7 +37,7 @@ use super::boundary::parabola_sigma0;
 use super::effective::{Effective, abs_re, elastic_stress, exp_capped, reg_pow, safe_sqrt};
 use super::effects::{On, Toggle};
 use super::params::CusatisParams;
-use super::talk::SNAP_BACK_CHI;
+use super::regularize::{check_length, snap_back_guard};
 use super::{FacetGeom, FacetLaw, FacetStrain, Update};
 use crate::error::MaterialError;
 use crate::scalar::{Scalar, lift, max_re, min_re, re, zero};
@@ -208,30 +208,14 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> FacetLaw for Cusatis2011<Fr, Co, Fc> {
     }
 
     fn prepare(&self, geom: &FacetGeom) -> Result<CusatisConsts, MaterialError> {
-        let le = geom.length;
-        if !(le.is_finite() && le > 0.0) {
-            return Err(MaterialError::BadParameter {
-                name: "length",
-                value: le,
-                reason: "must be finite and > 0",
-            });
-        }
+        let le = check_length(geom.length)?;
         let p = &self.params;
-        let e0 = p.e0;
-        Ok(if le >= SNAP_BACK_CHI * p.l_t {
-            CusatisConsts {
-                length: le,
-                sigma_t: p.sigma_t * (SNAP_BACK_CHI * p.l_t / le).sqrt(),
-                h_t: 2.0 * e0 / (1.0 / SNAP_BACK_CHI - 1.0),
-                brittle: true,
-            }
-        } else {
-            CusatisConsts {
-                length: le,
-                sigma_t: p.sigma_t,
-                h_t: 2.0 * e0 / (p.l_t / le - 1.0),
-                brittle: false,
-            }
+        let (sigma_t, h_t, brittle) = snap_back_guard(le, p.l_t, 2.0 * p.e0, p.sigma_t);
+        Ok(CusatisConsts {
+            length: le,
+            sigma_t,
+            h_t,
+            brittle,
         })
     }
 

@@ -37,6 +37,7 @@ pub mod elastic;
 pub mod history;
 pub mod params;
 pub mod point;
+pub mod regularize;
 pub mod spec;
 pub mod talk;
 pub mod transition;

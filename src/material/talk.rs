@@ -56,8 +56,8 @@ use crate::scalar::{Scalar, lift, max_re, re, zero};
 use std::f64::consts::FRAC_2_PI;
 use std::marker::PhantomData;
 
-/// Snap-back guard factor χ of §3.2.
-pub const SNAP_BACK_CHI: f64 = 0.99;
+pub use super::regularize::SNAP_BACK_CHI;
+use super::regularize::{check_length, snap_back_guard};
 
 /// Shear strains below this use the shear slope at zero (no division by $\epsilon_T$).
 const SHEAR_TINY: f64 = 1e-150;
@@ -312,18 +312,6 @@ fn reg01<T: Scalar>(x: T, n: f64) -> T {
     }
 }
 
-fn guard(le: f64, l_char: f64, modulus: f64, strength: f64) -> (f64, f64, bool) {
-    if le >= SNAP_BACK_CHI * l_char {
-        (
-            strength * (SNAP_BACK_CHI * l_char / le).sqrt(),
-            modulus / (1.0 / SNAP_BACK_CHI - 1.0),
-            true,
-        )
-    } else {
-        (strength, modulus / (l_char / le - 1.0), false)
-    }
-}
-
 impl<Fr: Toggle, Co: Toggle, Fc: Toggle> FacetLaw for TalkLaw<Fr, Co, Fc> {
     type Consts = TalkConsts;
     type History = TalkHistory<Fr, Co>;
@@ -334,17 +322,11 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> FacetLaw for TalkLaw<Fr, Co, Fc> {
     }
 
     fn prepare(&self, geom: &FacetGeom) -> Result<TalkConsts, MaterialError> {
-        let le = geom.length;
-        if !(le.is_finite() && le > 0.0) {
-            return Err(MaterialError::BadParameter {
-                name: "length",
-                value: le,
-                reason: "must be finite and > 0",
-            });
-        }
+        let le = check_length(geom.length)?;
         let p = &self.params;
-        let (sigma_t, k_t, brittle_t) = guard(le, p.l_t(), 2.0 * self.e, p.sigma_t);
-        let (sigma_s, k_s, brittle_s) = guard(le, p.l_s(), 2.0 * self.alpha * self.e, p.sigma_s());
+        let (sigma_t, k_t, brittle_t) = snap_back_guard(le, p.l_t(), 2.0 * self.e, p.sigma_t);
+        let (sigma_s, k_s, brittle_s) =
+            snap_back_guard(le, p.l_s(), 2.0 * self.alpha * self.e, p.sigma_s());
         Ok(TalkConsts {
             length: le,
             sigma_t,

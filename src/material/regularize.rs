@@ -1,0 +1,39 @@
+//! Element-length regularization shared by the softening laws (spec §3.2, §3.3).
+//!
+//! A softening branch with characteristic length $l_c=2EG/\sigma^2$ softens with the modulus
+//! $H=\frac{2E}{l_c/l_e-1}$ (for the shear branch $2\alpha E$ in place of $2E$), so that the energy per
+//! unit facet area $l_e(\sigma^2/2E+\sigma^2/H)$ equals $G$. For $l_e\ge\chi l_c$ ($\chi=0.99$) this would
+//! snap back; the guard then uses $H=\frac{2E}{1/\chi-1}$ and the reduced strength
+//! $\sigma\sqrt{\chi l_c/l_e}$, which keeps the dissipated energy at $G$ (the jax-ldpm/ABAQUS rule).
+
+use crate::error::MaterialError;
+
+/// Snap-back guard factor χ.
+pub const SNAP_BACK_CHI: f64 = 0.99;
+
+/// Regularized `(strength, softening modulus, brittle)` of a branch with characteristic length
+/// `l_char`, numerator `modulus` ($2E$ or $2\alpha E$) and peak `strength`, for element length `le`.
+pub fn snap_back_guard(le: f64, l_char: f64, modulus: f64, strength: f64) -> (f64, f64, bool) {
+    if le >= SNAP_BACK_CHI * l_char {
+        (
+            strength * (SNAP_BACK_CHI * l_char / le).sqrt(),
+            modulus / (1.0 / SNAP_BACK_CHI - 1.0),
+            true,
+        )
+    } else {
+        (strength, modulus / (l_char / le - 1.0), false)
+    }
+}
+
+/// The element length a law is prepared with must be finite and positive.
+pub fn check_length(le: f64) -> Result<f64, MaterialError> {
+    if le.is_finite() && le > 0.0 {
+        Ok(le)
+    } else {
+        Err(MaterialError::BadParameter {
+            name: "length",
+            value: le,
+            reason: "must be finite and > 0",
+        })
+    }
+}
