@@ -10,33 +10,10 @@ use ldpm::jacobian::{
 use ldpm::lattice::block_lattice;
 use ldpm::material::Elastic;
 use ldpm::model::Model;
-use std::alloc::{GlobalAlloc, Layout, System as SysAlloc};
-use std::cell::Cell;
 
-struct Counting;
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if COUNTING.with(|c| c.get()) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        unsafe { SysAlloc.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { SysAlloc.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        if COUNTING.with(|c| c.get()) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        unsafe { SysAlloc.realloc(p, l, n) }
-    }
-}
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "support/alloc.rs"]
+mod alloc;
+use alloc::count_allocs;
 
 fn allocations<R: Residual, B: JacobianBackend<R>>(
     b: &B,
@@ -47,11 +24,7 @@ fn allocations<R: Residual, B: JacobianBackend<R>>(
     let mut prep = b.prepare(sys).unwrap();
     let mut v = vec![0.0; sys.pattern().nnz()];
     b.jacobian_into(&mut prep, sys, u, 0.0, h, &mut v).unwrap();
-    COUNT.with(|c| c.set(0));
-    COUNTING.with(|c| c.set(true));
-    b.jacobian_into(&mut prep, sys, u, 0.0, h, &mut v).unwrap();
-    COUNTING.with(|c| c.set(false));
-    COUNT.with(|c| c.get())
+    count_allocs(|| b.jacobian_into(&mut prep, sys, u, 0.0, h, &mut v).unwrap()).1
 }
 
 #[test]
@@ -101,12 +74,9 @@ fn jacobian_evaluation_allocates_nothing() {
         ),
     ];
     // The counter itself sees allocations of this thread.
-    COUNT.with(|c| c.set(0));
-    COUNTING.with(|c| c.set(true));
-    let v = std::hint::black_box(vec![1u8; 16]);
-    COUNTING.with(|c| c.set(false));
+    let (v, n) = count_allocs(|| std::hint::black_box(vec![1u8; 16]));
     drop(v);
-    assert_eq!(COUNT.with(|c| c.get()), 1);
+    assert_eq!(n, 1);
     for (name, n) in counts {
         assert_eq!(n, 0, "{name}: {n} allocations in one Jacobian");
     }

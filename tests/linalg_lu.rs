@@ -11,43 +11,10 @@ use ldpm::linalg::{
 };
 use ldpm::material::Elastic;
 use ldpm::model::Model;
-use std::alloc::{GlobalAlloc, Layout, System as SysAlloc};
-use std::cell::Cell;
 
-/// Counts allocations made by the current thread while `COUNTING` is set (other test threads do
-/// not disturb the count).
-struct Counting;
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if COUNTING.with(|c| c.get()) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        unsafe { SysAlloc.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { SysAlloc.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        if COUNTING.with(|c| c.get()) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        unsafe { SysAlloc.realloc(p, l, n) }
-    }
-}
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn count_allocs<R>(f: impl FnOnce() -> R) -> (R, usize) {
-    COUNT.with(|c| c.set(0));
-    COUNTING.with(|c| c.set(true));
-    let r = f();
-    COUNTING.with(|c| c.set(false));
-    (r, COUNT.with(|c| c.get()))
-}
+#[path = "support/alloc.rs"]
+mod alloc;
+use alloc::count_allocs;
 
 /// Elastic tangent of a fixed-bottom lattice at a random state, plus a right-hand side.
 fn tangent(cells: [usize; 3]) -> (SparsityPattern, Vec<f64>) {
