@@ -1,9 +1,12 @@
 //! Uniaxial elastic response of a box lattice (spec §2.5 and §10 item 5): the first regression test of
 //! the elastic lattice and the quick demonstration run of the `ldpm elastic` command.
 //!
-//! Set-up: frictionless platens. Nodes on the bottom face ($z=z_{min}$) have $u_z=0$, nodes on the top
-//! face have $u_z=-\varepsilon H$; one bottom corner is held in $x,y$ and a second bottom node in $y$ to
-//! remove the in-plane rigid motions; all other DOFs (rotations included) are free. The elastic
+//! Set-up: the boundary conditions of the `unconfined_compression` preset with sliding platens and a
+//! prescribed displacement ([`crate::experiments::expand`], resolved by
+//! [`BoundaryConditions::build`], the same code every run uses): nodes on the bottom face ($z=z_{min}$)
+//! have $u_z=0$, nodes on the top face have $u_z=-\varepsilon H$; the bottom node nearest the centre is
+//! held in $x,y$ and the bottom node nearest the middle of the $x_{max}$ edge in $y$, which removes
+//! the in-plane rigid motions; all other DOFs (rotations included) are free. The elastic
 //! lattice is linear, $f_{int}(u)=Ku$ with $K$ symmetric positive definite on the free DOFs, so
 //! $K_{ff}u_f=-K_{fp}u_p$ is solved matrix-free by conjugate gradients with a Jacobi preconditioner
 //! ([`crate::linalg::pcg`]; the diagonal assembled from the analytic facet stiffnesses); every product
@@ -14,10 +17,14 @@
 //! relation for projected-facet LDPM is $E\approx E_0(2+3\alpha)/(4+\alpha)$, $\nu\approx(1-\alpha)/(4+\alpha)$
 //! ([`lattice_estimate`]).
 
+use crate::boundary::{Face, Region};
 use crate::error::ModelError;
+use crate::geometry::Specimen;
 use crate::kinematics::facet_stiffness;
 use crate::material::{Elastic, FacetLaw};
 use crate::model::Model;
+use crate::scene::build::BoundaryConditions;
+use crate::scene::tables::{ExperimentTable, PlatenKind, Preset, StepperName};
 
 /// Result of a uniaxial elastic compression.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -62,33 +69,45 @@ pub fn uniaxial_compression(
         }
     }
     let size = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
-    let eps = 1e-9 * size[0].max(size[1]).max(size[2]);
-    let on = |i: usize, c: usize, at: f64| (nodes[i].x[c] - at).abs() <= eps;
+    let bad = |reason: String| ModelError::Constraint { index: 0, reason };
+    // The boundary conditions of the `unconfined_compression` preset with sliding platens, driven
+    // by a prescribed displacement: built where every run builds its own.
+    let preset = ExperimentTable {
+        preset: Preset::UnconfinedCompression,
+        target: Some(strain * size[2]),
+        platens: Some(PlatenKind::Sliding),
+        ratio: None,
+        cycles: Vec::new(),
+    };
+    let specimen = Specimen::Prism { size };
+    let spacing = size[0].min(size[1]).min(size[2]); // unused by this preset (no strips)
+    let tables = crate::experiments::expand(
+        &preset,
+        &specimen,
+        spacing,
+        (lo, hi),
+        StepperName::Displacement,
+    )
+    .map_err(|(k, r)| bad(format!("{k}: {r}")))?;
+    let bc = BoundaryConditions::build(&tables, &model.tess, "uniaxial test")
+        .map_err(|e| bad(e.to_string()))?;
+    let (dofs, target) = (&bc.dofs, tables.loading.target);
     let mut fixed = vec![false; n];
     let mut u = vec![0.0; n];
-    let (mut corner, mut second) = (None, None);
-    for i in 0..nodes.len() {
-        if on(i, 2, lo[2]) {
-            fixed[6 * i + 2] = true;
-            if on(i, 0, lo[0]) && on(i, 1, lo[1]) {
-                corner = Some(i);
-            } else if on(i, 0, hi[0]) && on(i, 1, lo[1]) {
-                second = Some(i);
+    for d in 0..n {
+        match (dofs.direct(d), dofs.row(d).next()) {
+            (Some(_), _) => {}
+            (None, None) => {
+                fixed[d] = true;
+                u[d] = target * dofs.u_hat()[d];
             }
-        } else if on(i, 2, hi[2]) {
-            fixed[6 * i + 2] = true;
-            u[6 * i + 2] = -strain * size[2];
+            (None, Some(_)) => {
+                return Err(bad(format!(
+                    "DOF {d} is tied: the matrix-free uniaxial solve handles free and fixed DOFs only"
+                )));
+            }
         }
     }
-    let (Some(c0), Some(c1)) = (corner, second) else {
-        return Err(ModelError::Mesh(crate::MeshError::Invalid(
-            "uniaxial test needs nodes at the bottom corners (x,y) = (min,min) and (max,min)"
-                .into(),
-        )));
-    };
-    fixed[6 * c0] = true;
-    fixed[6 * c0 + 1] = true;
-    fixed[6 * c1 + 1] = true;
 
     // Jacobi preconditioner from the analytic facet stiffness diagonals
     let law = &model.law;
@@ -126,7 +145,7 @@ pub fn uniaxial_compression(
             iterations,
             residual,
         },
-        e => ModelError::Pattern(e.to_string()),
+        e => bad(e.to_string()),
     })?;
     let (it, rel) = (rep.iterations, rep.relative_residual);
     for k in 0..n {
@@ -135,29 +154,21 @@ pub fn uniaxial_compression(
         }
     }
     model.internal_forces_into(&u, &hist, &mut kv);
-    let mut top_force = 0.0;
-    let mut bottom_force = 0.0;
-    let (mut sx, mut sy) = ([0.0; 2], [0.0; 2]);
-    let (mut cx, mut cy) = ([0usize; 2], [0usize; 2]);
-    for i in 0..nodes.len() {
-        if on(i, 2, hi[2]) {
-            top_force += kv[6 * i + 2];
-        } else if on(i, 2, lo[2]) {
-            bottom_force += kv[6 * i + 2];
-        }
-        for (s, c, axis) in [(&mut sx, &mut cx, 0), (&mut sy, &mut cy, 1)] {
-            if on(i, axis, lo[axis]) {
-                s[0] += u[6 * i + axis];
-                c[0] += 1;
-            } else if on(i, axis, hi[axis]) {
-                s[1] += u[6 * i + axis];
-                c[1] += 1;
-            }
-        }
-    }
+    let reaction = |name: &str| {
+        bc.reaction(name)
+            .map(|m| m.eval(&kv))
+            .ok_or_else(|| bad(format!("the preset has no reaction `{name}`")))
+    };
+    let (top_force, bottom_force) = (reaction("reaction_top_uz")?, reaction("reaction_base_uz")?);
+    let mean = |face: Face, c: usize| -> Result<f64, ModelError> {
+        let sel = Region::face(face)
+            .select(&model.tess.mesh, "uniaxial lateral face")
+            .map_err(|e| bad(e.to_string()))?;
+        Ok(sel.iter().map(|&i| u[6 * i + c]).sum::<f64>() / sel.len() as f64)
+    };
+    let lat_x = (mean(Face::XMax, 0)? - mean(Face::XMin, 0)?) / size[0];
+    let lat_y = (mean(Face::YMax, 1)? - mean(Face::YMin, 1)?) / size[1];
     let stress = -top_force / (size[0] * size[1]);
-    let lat_x = (sx[1] / cx[1] as f64 - sx[0] / cx[0] as f64) / size[0];
-    let lat_y = (sy[1] / cy[1] as f64 - sy[0] / cy[0] as f64) / size[1];
     Ok(UniaxialResponse {
         youngs_modulus: stress / strain,
         poisson_ratio: 0.5 * (lat_x + lat_y) / strain,

@@ -79,100 +79,28 @@ pub struct Setup {
     pub mesh_import: Option<crate::io::workbench::ImportReport>,
 }
 
-fn build_err(file: &str, key: impl Into<String>, reason: impl Into<String>) -> SceneError {
-    SceneError::Build {
-        file: file.into(),
-        key: key.into(),
-        reason: reason.into(),
-    }
+/// The boundary conditions of a run on a tessellation: the DOF map with supports, platens and
+/// prescribed displacements, the reference load, the control, the CMOD and the reaction measures.
+/// The one place where the regions of [`RunTables`] become node sets and constraints (runs and the
+/// uniaxial elastic test, [`crate::uniaxial`], both build theirs here).
+#[derive(Debug)]
+pub struct BoundaryConditions {
+    pub dofs: DofMap,
+    pub masters: Vec<MasterInfo>,
+    /// Reduced reference load $q_r$ (zero without forces).
+    pub load: Vec<f64>,
+    pub control: Control,
+    pub cmod: Option<Measure>,
+    pub reactions: Vec<Measure>,
 }
 
-impl Setup {
-    /// Builds the setup of a validated scene (`source` names it in errors).
-    pub fn new(scene: Scene, source: &str) -> Result<Self, SceneError> {
-        let t0 = Instant::now();
-        let tables = scene
-            .run_tables()
-            .map_err(|(k, r)| build_err(source, k, r))?;
-        let law = match &scene.material {
-            Some(m) => m
-                .resolve()
-                .map_err(|e| build_err(source, "material", e.to_string()))?,
-            None => {
-                return Err(build_err(
-                    source,
-                    "material",
-                    "a run needs a [material] table",
-                ));
-            }
-        };
-        let (tess, mesh, mesh_import) = match &scene.mesh {
-            Some(m) => {
-                let base = Path::new(source)
-                    .parent()
-                    .filter(|_| Path::new(source).is_file())
-                    .unwrap_or(Path::new(""));
-                let prefix = base.join(&m.workbench);
-                let facets = match m.facets.unwrap_or_default() {
-                    WorkbenchFacets::AsWritten => FacetSource::AsWritten,
-                    WorkbenchFacets::Retessellate => FacetSource::Retessellate {
-                        boundary_diameter: m.boundary_diameter.unwrap_or(1.1 * scene.particles.d0),
-                    },
-                };
-                let imp = crate::io::workbench::import(&prefix, &facets)
-                    .map_err(|e| build_err(source, "mesh.workbench", e.to_string()))?;
-                let report = imp.report();
-                let tess = imp.tess;
-                let boundary = tess.mesh.nodes.iter().filter(|n| n.is_boundary).count();
-                let stats = MeshStats {
-                    particles: tess.n_nodes() - boundary,
-                    boundary_nodes: boundary,
-                    nodes: tess.n_nodes(),
-                    tets: tess.n_tets(),
-                    facets: tess.n_facets(),
-                    notch_facets_removed: 0,
-                    seconds: t0.elapsed().as_secs_f64(),
-                };
-                (tess, stats, Some(report))
-            }
-            None => {
-                let spec = scene
-                    .geometry_spec()
-                    .map_err(|e| build_err(source, "particles", e.to_string()))?;
-                let g = crate::geometry::generate(&spec, scene.seed)
-                    .map_err(|e| build_err(source, "specimen", e.to_string()))?;
-                let (tess, removed) = g
-                    .tessellate()
-                    .map_err(|e| build_err(source, "specimen", e.to_string()))?;
-                let stats = MeshStats {
-                    particles: g.stats.particles,
-                    boundary_nodes: g.stats.boundary_nodes,
-                    nodes: tess.n_nodes(),
-                    tets: tess.n_tets(),
-                    facets: tess.n_facets(),
-                    notch_facets_removed: removed,
-                    seconds: t0.elapsed().as_secs_f64(),
-                };
-                (tess, stats, None)
-            }
-        };
-        let t1 = Instant::now();
-        let mut s = Self::from_tessellation(scene, source, tables, tess, law)?;
-        s.mesh = mesh;
-        s.mesh_import = mesh_import;
-        s.seconds = t1.elapsed().as_secs_f64();
-        Ok(s)
-    }
-
-    /// Builds the setup on a given tessellation (an imported mesh, a test lattice).
-    pub fn from_tessellation(
-        scene: Scene,
+impl BoundaryConditions {
+    /// Resolves `tables` on `tess`; errors name `source` and the table key.
+    pub fn build(
+        tables: &RunTables,
+        tess: &Tessellation,
         source: &str,
-        tables: RunTables,
-        tess: Tessellation,
-        law: LawSpec,
     ) -> Result<Self, SceneError> {
-        let t0 = Instant::now();
         let mesh = &tess.mesh;
         let n_nodes = tess.n_nodes();
         let sel = |r: &crate::boundary::Region, what: &str| {
@@ -343,8 +271,119 @@ impl Setup {
         } else {
             control
         };
+        Ok(Self {
+            dofs,
+            masters,
+            load,
+            control,
+            cmod,
+            reactions,
+        })
+    }
+
+    /// The reaction measure named `name`, if any.
+    pub fn reaction(&self, name: &str) -> Option<&Measure> {
+        self.reactions.iter().find(|m| m.name == name)
+    }
+}
+
+fn build_err(file: &str, key: impl Into<String>, reason: impl Into<String>) -> SceneError {
+    SceneError::Build {
+        file: file.into(),
+        key: key.into(),
+        reason: reason.into(),
+    }
+}
+
+impl Setup {
+    /// Builds the setup of a validated scene (`source` names it in errors).
+    pub fn new(scene: Scene, source: &str) -> Result<Self, SceneError> {
+        let t0 = Instant::now();
+        let tables = scene
+            .run_tables()
+            .map_err(|(k, r)| build_err(source, k, r))?;
+        let law = match &scene.material {
+            Some(m) => m
+                .resolve()
+                .map_err(|e| build_err(source, "material", e.to_string()))?,
+            None => {
+                return Err(build_err(
+                    source,
+                    "material",
+                    "a run needs a [material] table",
+                ));
+            }
+        };
+        let (tess, mesh, mesh_import) = match &scene.mesh {
+            Some(m) => {
+                let base = Path::new(source)
+                    .parent()
+                    .filter(|_| Path::new(source).is_file())
+                    .unwrap_or(Path::new(""));
+                let prefix = base.join(&m.workbench);
+                let facets = match m.facets.unwrap_or_default() {
+                    WorkbenchFacets::AsWritten => FacetSource::AsWritten,
+                    WorkbenchFacets::Retessellate => FacetSource::Retessellate {
+                        boundary_diameter: m.boundary_diameter.unwrap_or(1.1 * scene.particles.d0),
+                    },
+                };
+                let imp = crate::io::workbench::import(&prefix, &facets)
+                    .map_err(|e| build_err(source, "mesh.workbench", e.to_string()))?;
+                let report = imp.report();
+                let tess = imp.tess;
+                let boundary = tess.mesh.nodes.iter().filter(|n| n.is_boundary).count();
+                let stats = MeshStats {
+                    particles: tess.n_nodes() - boundary,
+                    boundary_nodes: boundary,
+                    nodes: tess.n_nodes(),
+                    tets: tess.n_tets(),
+                    facets: tess.n_facets(),
+                    notch_facets_removed: 0,
+                    seconds: t0.elapsed().as_secs_f64(),
+                };
+                (tess, stats, Some(report))
+            }
+            None => {
+                let spec = scene
+                    .geometry_spec()
+                    .map_err(|e| build_err(source, "particles", e.to_string()))?;
+                let g = crate::geometry::generate(&spec, scene.seed)
+                    .map_err(|e| build_err(source, "specimen", e.to_string()))?;
+                let (tess, removed) = g
+                    .tessellate()
+                    .map_err(|e| build_err(source, "specimen", e.to_string()))?;
+                let stats = MeshStats {
+                    particles: g.stats.particles,
+                    boundary_nodes: g.stats.boundary_nodes,
+                    nodes: tess.n_nodes(),
+                    tets: tess.n_tets(),
+                    facets: tess.n_facets(),
+                    notch_facets_removed: removed,
+                    seconds: t0.elapsed().as_secs_f64(),
+                };
+                (tess, stats, None)
+            }
+        };
+        let t1 = Instant::now();
+        let mut s = Self::from_tessellation(scene, source, tables, tess, law)?;
+        s.mesh = mesh;
+        s.mesh_import = mesh_import;
+        s.seconds = t1.elapsed().as_secs_f64();
+        Ok(s)
+    }
+
+    /// Builds the setup on a given tessellation (an imported mesh, a test lattice).
+    pub fn from_tessellation(
+        scene: Scene,
+        source: &str,
+        tables: RunTables,
+        tess: Tessellation,
+        law: LawSpec,
+    ) -> Result<Self, SceneError> {
+        let t0 = Instant::now();
+        let bc = BoundaryConditions::build(&tables, &tess, source)?;
         let explicit = scene.solver.stepper == StepperName::Explicit;
-        if explicit && l.displacements.is_empty() {
+        if explicit && tables.loading.displacements.is_empty() {
             return Err(build_err(
                 source,
                 "loading.displacements",
@@ -356,19 +395,19 @@ impl Setup {
             source: source.into(),
             tables,
             mesh: MeshStats {
-                nodes: n_nodes,
+                nodes: tess.n_nodes(),
                 tets: tess.n_tets(),
                 facets: tess.n_facets(),
                 ..Default::default()
             },
             tess,
             law,
-            dofs,
-            masters,
-            load,
-            control,
-            cmod,
-            reactions,
+            dofs: bc.dofs,
+            masters: bc.masters,
+            load: bc.load,
+            control: bc.control,
+            cmod: bc.cmod,
+            reactions: bc.reactions,
             seconds: t0.elapsed().as_secs_f64(),
             mesh_import: None,
         })
