@@ -138,7 +138,7 @@ pub fn expand(
                 displacements: acc.displacements,
                 control,
                 target,
-                cycles: Vec::new(),
+                cycles: e.cycles.clone(),
                 cmod,
                 stress_per_load: stress,
                 strain_per_control: strain,

@@ -9,7 +9,11 @@
 //! as $\Delta\lambda$ for displacement control.
 //!
 //! Unloading–reloading cycles (displacement control): the run visits `target`, then every value of
-//! `cycles` in turn, reversing the sign of $\Delta\lambda$ at each turn.
+//! `cycles` in turn, reversing the sign of $\Delta\lambda$ at each turn; a control that reads
+//! prescribed DOFs only lands on each goal exactly (the step that would pass it is shortened).
+//! The arc-length stepper does not take cycles: unloading from a damaged state leaves the traced
+//! equilibrium path, which the arc-length (and load control from the softening tangent) follows
+//! onwards instead; the explicit solver's loading is a velocity ramp. Both are refused at the scene.
 
 use super::fields::FacetFields;
 use super::outputs::{Outputs, measure_values};
@@ -24,7 +28,7 @@ use crate::scene::tables::{
     ColoringName, ElementModeName, JacobianName, LinearName, LuKindName, OrderingName,
     PathSwitchName, SignRuleName, SolverTable, StepperName, TangentName,
 };
-use crate::solve::lattice::LatticeProblem;
+use crate::solve::lattice::{ControlDof, LatticeProblem};
 use crate::solve::{
     ArcLength, ArcLengthOptions, AttemptFailure, Convergence, DisplacementControl,
     DisplacementControlOptions, Driver, DriverOptions, IncrementRecord, InitialStep, Observer,
@@ -166,6 +170,21 @@ impl<L: FacetLaw> Observer<Problem<L>> for RunObserver<'_, L> {
     }
 }
 
+/// $\partial c/\partial\lambda$ when the control reads prescribed DOFs only ($c=\lambda\sum_d w_d\hat u_d$
+/// exactly, so a displacement-controlled run can land on a target); `None` when it reads an unknown.
+fn prescribed_rate(setup: &Setup) -> Option<f64> {
+    let mut rate = 0.0;
+    for &(d, w) in &setup.control.0 {
+        match d {
+            ControlDof::Full(d) if setup.dofs.row(d).next().is_none() => {
+                rate += w * setup.dofs.u_hat()[d];
+            }
+            _ => return None,
+        }
+    }
+    (rate != 0.0 && rate.is_finite()).then_some(rate)
+}
+
 /// Runs the setup with law `law` statically.
 pub fn run<L: FacetLaw + 'static>(
     setup: &Setup,
@@ -279,7 +298,10 @@ pub fn run<L: FacetLaw + 'static>(
             });
             let mut goals = vec![target];
             goals.extend(&setup.tables.loading.cycles);
+            let exact_rate = prescribed_rate(setup);
             for (k, &goal) in goals.iter().enumerate() {
+                // A control that is a prescribed displacement lands on each goal exactly.
+                stepper.options.lambda_stop = exact_rate.map(|r| goal / r);
                 if k > 0 {
                     // Reverse when the goal lies behind the current control.
                     let ahead = (goal - state.measures.control) * rate * state.size.signum();

@@ -471,6 +471,13 @@ impl Scene {
         }
         if let Some(e) = &self.experiment {
             e.check().map_err(map)?;
+            if !e.cycles.is_empty() && self.solver.stepper != tables::StepperName::Displacement {
+                return Err(key_err(
+                    "experiment",
+                    "cycles",
+                    tables::CYCLES_NEED_DISPLACEMENT,
+                ));
+            }
             if !self.supports.is_empty() || !self.platens.is_empty() || self.loading.is_some() {
                 let k = if !self.supports.is_empty() {
                     "supports"

@@ -21,6 +21,9 @@ pub struct ExperimentTable {
     /// Biaxial: the stress ratio `[σ1, σ2]` (x and y; negative = compression), default `[-1, 0]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ratio: Option<[f64; 2]>,
+    /// Unloading–reloading: control values visited in turn after `target`, mm (static steppers).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cycles: Vec<f64>,
 }
 
 /// The four experiments of the talk.
@@ -554,6 +557,9 @@ impl ExperimentTable {
     pub fn check(&self) -> Result<(), KeyProblem> {
         const T: &str = "experiment";
         positive(T, "target", self.target)?;
+        if let Some(x) = self.cycles.iter().find(|x| !x.is_finite()) {
+            return Err((T, "cycles".into(), format!("{x} must be finite")));
+        }
         if self.platens.is_some() && self.preset != Preset::UnconfinedCompression {
             return Err((
                 T,
@@ -580,6 +586,11 @@ impl ExperimentTable {
         Ok(())
     }
 }
+
+/// Why cycles are refused with the arc-length and the explicit stepper (see [`crate::run::statics`]).
+pub const CYCLES_NEED_DISPLACEMENT: &str = "unloading–reloading cycles need stepper = \"displacement\": \
+     unloading from a damaged state leaves the path the arc-length follows, and the explicit loading \
+     is a velocity ramp";
 
 /// Checks `[loading]` against the platens, supports and stepper of the scene: names resolve,
 /// values are finite, the control is well defined, the stepper can drive this loading.
@@ -759,14 +770,7 @@ pub fn check_loading(
         return err("loading", "cycles", format!("{x} must be finite"));
     }
     if !l.cycles.is_empty() && stepper != StepperName::Displacement {
-        return err(
-            "loading",
-            "cycles",
-            format!(
-                "unloading–reloading cycles need stepper = \"displacement\" (stepper = \"{}\")",
-                stepper.name()
-            ),
-        );
+        return err("loading", "cycles", CYCLES_NEED_DISPLACEMENT.into());
     }
     positive("loading", "stress_per_load", l.stress_per_load)?;
     positive("loading", "strain_per_control", l.strain_per_control)?;

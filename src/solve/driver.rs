@@ -284,8 +284,10 @@ impl Driver {
                 -1.0
             }
         });
+        // Reached when the control passes the target, or lies within 1e-12 of it relative (the
+        // rounding of a control computed from a load factor that landed on it exactly).
         let reached = |m: &Measures| match (term.target_control, direction) {
-            (Some(t), Some(d)) => (m.control - t) * d >= 0.0,
+            (Some(t), Some(d)) => (m.control - t) * d >= -1e-12 * t.abs(),
             _ => false,
         };
         if state.increment > 0 && reached(&state.measures) {

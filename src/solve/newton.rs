@@ -49,6 +49,10 @@ pub struct DisplacementControlOptions {
     pub path_switch: PathSwitch,
     /// Jump guard factor $f_{jump}$ (`None`: off).
     pub jump_factor: Option<f64>,
+    /// A load factor the steps land on instead of passing it (a target or the turn of a cycle):
+    /// an increment that would step over it is shortened to end on it exactly. The driver's
+    /// adaptive size is not changed by the shortening.
+    pub lambda_stop: Option<f64>,
 }
 
 impl Default for DisplacementControlOptions {
@@ -64,6 +68,7 @@ impl Default for DisplacementControlOptions {
             convergence: Convergence::default(),
             path_switch: PathSwitch::A,
             jump_factor: Some(10.0),
+            lambda_stop: None,
         }
     }
 }
@@ -221,6 +226,15 @@ impl<P: StaticProblem> Stepper<P> for DisplacementControl {
         if self.d0 == 0.0 {
             self.d0 = dlambda.abs();
         }
+        // Land on the stop instead of stepping over it.
+        let (dlambda, lt) = match self.options.lambda_stop {
+            Some(l)
+                if (l - st.lambda) * dlambda > 0.0 && (st.lambda + dlambda - l) * dlambda > 0.0 =>
+            {
+                (l - st.lambda, l)
+            }
+            _ => (dlambda, st.lambda + dlambda),
+        };
         let k = st.increment + 1;
         self.tan.refresh(p, &st.u, st.lambda, times, k, 0)?;
         let has_r0 = st.residual.iter().any(|&x| x != 0.0);
@@ -244,7 +258,6 @@ impl<P: StaticProblem> Stepper<P> for DisplacementControl {
             .sqrt();
         let e0 = norm2(&self.du) * rhs_norm;
         self.tan.uses = 1;
-        let lt = st.lambda + dlambda;
         let (mut iterations, mut norms) = self.iterate(p, st, lt, times, k, e0, false)?;
         let jump = |du: &[f64], w: &[f64]| {
             self.options
