@@ -4,18 +4,24 @@
 //! DOF layout (spec §0): node-major, 6 per node, global index $6i+c$ for $c\in(u_x,u_y,u_z,\theta_x,
 //! \theta_y,\theta_z)$. The natural element is the tetrahedron (4 nodes, 24 DOFs, up to 12 facets),
 //! because a facet's stress may depend on the volumetric strain of its tet (spec §2.4). The per-tet
-//! kernel [`Model::tet_forces`] is generic over the scalar: `f64` gives forces, dual numbers give the
-//! element tangent (element-level AD), and the global assembly [`Model::internal_forces_into`] runs the
-//! same kernel for every tet.
+//! facet loop ([`Model::visit_tet_facets`], module [`tet`]) is the one kernel of the crate: the forces
+//! [`Model::tet_forces`] (generic over the scalar: `f64` gives forces, dual numbers the element
+//! tangent), the law-level element tangent, the fused explicit update [`Model::tet_update`] and the
+//! history update [`Model::update_histories`] all run it, and the global assembly
+//! [`Model::internal_forces_into`] (serial) or [`Model::internal_forces_par_into`] (rayon,
+//! bit-identical to the serial sum) runs it for every tet.
 //!
 //! History is read-only here: residual evaluations use the committed facet histories; trial histories
 //! come from [`Model::update_histories`] at converged states (spec §3.4).
 
+pub mod tet;
+
 use crate::error::ModelError;
-use crate::kinematics::{facet_forces, facet_strain, volume_gradient, volumetric_strain};
+use crate::kinematics::{facet_strain, volume_gradient, volumetric_strain};
 use crate::material::{FacetGeom, FacetLaw, FacetStrain};
 use crate::scalar::{Scalar, zero};
 use crate::tessellation::Tessellation;
+pub use tet::{NodeTets, Parallelism, TetFacet, add_facet_forces, node_block};
 
 /// A tessellated lattice with its facet law.
 #[derive(Debug)]
@@ -26,13 +32,8 @@ pub struct Model<L: FacetLaw> {
     pub consts: Vec<L::Consts>,
     /// Per tet: $\partial V/\partial x_v/(3V_0)$ (empty when the law ignores $\epsilon_V$).
     pub vol_grad: Vec<[[f64; 3]; 4]>,
-}
-
-/// The 6 DOFs of local node `v` in a tet's 24-vector.
-#[inline(always)]
-fn node_block<T: Scalar>(q: &[T; 24], v: u8) -> [T; 6] {
-    let o = 6 * v as usize;
-    [q[o], q[o + 1], q[o + 2], q[o + 3], q[o + 4], q[o + 5]]
+    /// Node → tet incidence for the deterministic parallel scatter ([`NodeTets`]).
+    pub node_tets: NodeTets,
 }
 
 impl<L: FacetLaw> Model<L> {
@@ -64,11 +65,13 @@ impl<L: FacetLaw> Model<L> {
         } else {
             Vec::new()
         };
+        let node_tets = NodeTets::new(&tess.mesh.tets, tess.n_nodes());
         Ok(Self {
             tess,
             law,
             consts,
             vol_grad,
+            node_tets,
         })
     }
 
@@ -111,38 +114,6 @@ impl<L: FacetLaw> Model<L> {
             volumetric_strain(&self.vol_grad[t], q)
         } else {
             zero()
-        }
-    }
-
-    /// Internal forces of tet `t`'s facets for the local DOFs `q` (order of [`Self::tet_dofs`]);
-    /// `hist` holds the committed histories of all facets. `out` is overwritten.
-    #[inline]
-    pub fn tet_forces<T: Scalar>(
-        &self,
-        t: usize,
-        q: &[T; 24],
-        hist: &[L::History],
-        out: &mut [T; 24],
-    ) {
-        *out = [zero(); 24];
-        let ev = self.tet_volumetric_strain(t, q);
-        for k in self.tess.tet_facets(t) {
-            let f = &self.tess.facets[k];
-            let (a, b) = (f.local[0], f.local[1]);
-            let e = facet_strain(f, &node_block(q, a), &node_block(q, b));
-            let strain = FacetStrain {
-                n: e[0],
-                m: e[1],
-                l: e[2],
-                v: ev,
-            };
-            let s = self.law.stress(&self.consts[k], &strain, &hist[k]);
-            let (fi, fj) = facet_forces(f, &s);
-            let (oa, ob) = (6 * a as usize, 6 * b as usize);
-            for c in 0..6 {
-                out[oa + c] += fi[c];
-                out[ob + c] += fj[c];
-            }
         }
     }
 
@@ -209,7 +180,8 @@ impl<L: FacetLaw> Model<L> {
     }
 
     /// Trial histories at the converged displacement `u` (law update with the path switch of spec
-    /// §4.3). Returns the number of facets whose branch flag switched.
+    /// §4.3), tet by tet through the per-tet kernel. Returns the number of facets whose branch flag
+    /// switched.
     pub fn update_histories(
         &self,
         u: &[f64],
@@ -217,11 +189,9 @@ impl<L: FacetLaw> Model<L> {
         trial: &mut [L::History],
     ) -> usize {
         let mut switched = 0;
-        for k in 0..self.n_facets() {
-            let e = self.facet_strain(k, u);
-            let up = self.law.update(&self.consts[k], &e, &committed[k]);
-            trial[k] = up.history;
-            switched += up.switched as usize;
+        for t in 0..self.n_tets() {
+            let q = self.gather(t, u);
+            switched += self.tet_histories(t, &q, committed, &mut trial[self.tess.tet_facets(t)]);
         }
         switched
     }

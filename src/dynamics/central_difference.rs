@@ -431,6 +431,7 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
                     &self.committed,
                     &mut self.trial,
                     self.par,
+                    &mut self.scratch,
                 )
             }
             UpdateScheme::Fused => fused_forces_and_histories(

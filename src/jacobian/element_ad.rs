@@ -1,5 +1,8 @@
 //! Element-level AD (spec §6.5), beyond the talk.
 //!
+//! Both modes run the model's per-tet facet loop (`Model::visit_tet_facets`, the one kernel of
+//! `model::tet`); they differ only in what is differentiated.
+//!
 //! **Tet mode.** For each tetrahedron the model's own kernel `Model::tet_forces` is evaluated with
 //! its 24 local DOFs seeded ($q_k+\varepsilon_k$, in 4 passes of `DualSVec64<6>`), which gives the exact 24×24
 //! element tangent $\partial F_e/\partial q_e$ including the volumetric coupling of the tet; it is
@@ -18,10 +21,9 @@
 use super::forward_ad::eps;
 use super::{EvalCounts, JacobianBackend, JacobianError, check_dims, check_finite};
 use crate::assembly::System;
-use crate::kinematics::{b_matrix, facet_strain};
+use crate::kinematics::b_matrix;
 use crate::material::{FacetLaw, FacetStrain};
 use crate::model::Model;
-use crate::scalar::Scalar;
 use num_dual::DualSVec64;
 
 /// Which element kernel to differentiate.
@@ -44,12 +46,6 @@ pub struct ElementAd {
 #[derive(Debug)]
 pub struct ElementPrepared {
     u_full: Vec<f64>,
-}
-
-#[inline(always)]
-fn block<T: Scalar>(q: &[T; 24], v: u8) -> [T; 6] {
-    let o = 6 * v as usize;
-    std::array::from_fn(|c| q[o + c])
 }
 
 /// 24×24 tangent of tet `t` by 24-direction AD of the tet kernel.
@@ -150,18 +146,10 @@ pub fn tet_tangent_law<L: FacetLaw>(
     for row in ke.iter_mut() {
         row.fill(0.0);
     }
-    let ev = model.tet_volumetric_strain(t, q);
-    for k in model.tess.tet_facets(t) {
-        let f = &model.tess.facets[k];
+    model.visit_tet_facets(t, q, |tf| {
+        let (k, f) = (tf.k, tf.facet);
         let (a, b) = (f.local[0], f.local[1]);
-        let e3 = facet_strain(f, &block(q, a), &block(q, b));
-        let e = FacetStrain {
-            n: e3[0],
-            m: e3[1],
-            l: e3[2],
-            v: ev,
-        };
-        let (d, dv) = law_tangent(model, k, &e, &hist[k]);
+        let (d, dv) = law_tangent(model, k, &tf.strain, &hist[k]);
         let bm = b_matrix(f);
         let w = f.length * f.area;
         // W = w·Bᵀ (3 → 12 facet-local DOFs), DB = D_t B.
@@ -194,7 +182,7 @@ pub fn tet_tangent_law<L: FacetLaw>(
                 }
             }
         }
-    }
+    });
 }
 
 impl<L: FacetLaw> JacobianBackend<System<L>> for ElementAd {

@@ -37,7 +37,6 @@
 //! directions $(\delta u,\delta\lambda)$ of the unknowns, by one forward-mode pass with
 //! `DualSVec64<2>` through the same kinematics and law code (the committed stresses are constants).
 
-use crate::kinematics::facet_strain;
 use crate::material::{FacetLaw, FacetStrain};
 use crate::model::Model;
 use crate::scalar::{Scalar, lift, zero};
@@ -55,12 +54,6 @@ pub struct EnergyIncrement {
     pub d_work: [f64; 2],
 }
 
-#[inline(always)]
-fn node_block<T: Scalar>(q: &[T; 24], v: u8) -> [T; 6] {
-    let o = 6 * v as usize;
-    [q[o], q[o + 1], q[o + 2], q[o + 3], q[o + 4], q[o + 5]]
-}
-
 /// $(\Delta W,\Delta D)$ of the facets of tet `t` for its local DOFs `q`, from the committed strains
 /// `eps_c` and histories `hist` (both one per facet of the model). Generic over the scalar.
 pub fn tet_energy_increment<L: FacetLaw, T: Scalar>(
@@ -70,20 +63,12 @@ pub fn tet_energy_increment<L: FacetLaw, T: Scalar>(
     eps_c: &[FacetStrain<f64>],
     hist: &[L::History],
 ) -> (T, T) {
-    let ev = model.tet_volumetric_strain(t, q);
     let (mut work, mut psi) = (zero::<T>(), zero::<T>());
-    for k in model.tess.tet_facets(t) {
-        let f = &model.tess.facets[k];
-        let (a, b) = (f.local[0], f.local[1]);
-        let e = facet_strain(f, &node_block(q, a), &node_block(q, b));
-        let strain = FacetStrain {
-            n: e[0],
-            m: e[1],
-            l: e[2],
-            v: ev,
-        };
+    model.visit_tet_facets(t, q, |tf| {
+        let (k, f, strain) = (tf.k, tf.facet, &tf.strain);
+        let e = [strain.n, strain.m, strain.l];
         let c = &model.consts[k];
-        let s = model.law.stress(c, &strain, &hist[k]);
+        let s = model.law.stress(c, strain, &hist[k]);
         let ec = &eps_c[k];
         let sc = model.law.stress(c, ec, &hist[k]);
         let em = model.law.elastic_moduli(c);
@@ -96,6 +81,6 @@ pub fn tet_energy_increment<L: FacetLaw, T: Scalar>(
         }
         work += w * lift::<T>(0.5 * vol);
         psi += p * lift::<T>(0.5 * vol);
-    }
+    });
     (work, work - psi)
 }
