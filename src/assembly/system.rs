@@ -6,13 +6,19 @@
 //! forward AD): a residual generic over the scalar, its size and the pattern of its Jacobian.
 //! [`System`] implements it for a [`Model`] with a [`DofMap`] and a reference load, and also exposes
 //! its per-tet structure ([`TetAssembly`]) to element-level AD.
+//!
+//! With [`System::set_parallelism`]`(Parallelism::Rayon)` the internal forces are assembled on
+//! rayon's current pool ([`Model::internal_forces_par_into`]): per-tet buffers summed per node in
+//! tet order, bit-identical to the serial residual for any thread count. The buffers (24 scalars
+//! per tet) are allocated with the scratch, so only scratches made after the switch run in
+//! parallel.
 
 use super::dof_map::DofMap;
 use super::pattern::SparsityPattern;
 use super::slots::TetAssembly;
 use crate::error::ModelError;
 use crate::material::FacetLaw;
-use crate::model::Model;
+use crate::model::{Model, Parallelism};
 use crate::scalar::{Scalar, zero};
 
 /// Work vectors of one residual evaluation in scalar type `T` (allocated once, reused).
@@ -22,6 +28,8 @@ pub struct ResidualScratch<T> {
     pub u: Vec<T>,
     /// Full internal force vector.
     pub f: Vec<T>,
+    /// Forces of every tet (parallel assembly only; empty when serial).
+    pub tet: Vec<[T; 24]>,
 }
 
 /// A residual $R(u,\lambda)$ written once, generic over the scalar, with a fixed Jacobian pattern.
@@ -54,6 +62,7 @@ pub struct System<L: FacetLaw> {
     pub dofs: DofMap,
     pub assembly: TetAssembly,
     load: Vec<f64>,
+    parallelism: Parallelism,
 }
 
 impl<L: FacetLaw> System<L> {
@@ -66,6 +75,7 @@ impl<L: FacetLaw> System<L> {
             dofs,
             assembly,
             load,
+            parallelism: Parallelism::Serial,
         })
     }
 
@@ -108,6 +118,16 @@ impl<L: FacetLaw> System<L> {
         Ok(())
     }
 
+    /// Serial (default) or rayon residual assembly (module docs); takes effect for scratches made
+    /// afterwards.
+    pub fn set_parallelism(&mut self, par: Parallelism) {
+        self.parallelism = par;
+    }
+
+    pub fn parallelism(&self) -> Parallelism {
+        self.parallelism
+    }
+
     /// Reference load on the unknowns, $q_r$.
     pub fn load(&self) -> &[f64] {
         &self.load
@@ -135,6 +155,10 @@ impl<L: FacetLaw> Residual for System<L> {
         ResidualScratch {
             u: vec![zero(); n],
             f: vec![zero(); n],
+            tet: match self.parallelism {
+                Parallelism::Serial => Vec::new(),
+                Parallelism::Rayon => vec![[zero(); 24]; self.model.n_tets()],
+            },
         }
     }
 
@@ -147,8 +171,17 @@ impl<L: FacetLaw> Residual for System<L> {
         out: &mut [T],
     ) {
         self.dofs.expand_into(u_r, lambda, &mut scratch.u);
-        self.model
-            .internal_forces_into(&scratch.u, committed, &mut scratch.f);
+        if scratch.tet.is_empty() {
+            self.model
+                .internal_forces_into(&scratch.u, committed, &mut scratch.f);
+        } else {
+            self.model.internal_forces_par_into(
+                &scratch.u,
+                committed,
+                &mut scratch.tet,
+                &mut scratch.f,
+            );
+        }
         self.dofs.restrict_into(&scratch.f, out);
         for (o, &q) in out.iter_mut().zip(&self.load) {
             if q != 0.0 {
