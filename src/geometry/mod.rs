@@ -9,7 +9,9 @@
 //! 4. particles placed larger first without overlap ([`packing`]);
 //! 5. all nodes renumbered along a Hilbert curve (neighbouring nodes get neighbouring ids), then
 //!    Delaunay-tetrahedralized ([`crate::tessellation::delaunay`]); the hull is the specimen because
-//!    every hull vertex of the convex solid is a boundary node.
+//!    every hull vertex of the convex solid is a boundary node; the tets are then sorted along the
+//!    same curve by their vertex centroids, so the per-tet loops (residual, tangent, explicit step)
+//!    walk the node arrays nearly in order.
 //!
 //! Randomness comes from one ChaCha8 generator seeded with the scene seed, with separate streams for
 //! the sizes (1), the boundary nodes (2) and the placement (3): the same seed gives the same mesh on
@@ -246,7 +248,12 @@ pub fn generate(spec: &GeometrySpec, seed: u64) -> Result<Generated, GeometryErr
             del.min_volume
         ));
     }
-    let mesh = TetMesh::new(nodes, del.tets)?;
+    // Tets along the nodes' curve (once, at setup): the per-tet loops then read nearby nodes.
+    let tets = delaunay::hilbert::tet_order(&xs, &del.tets)
+        .into_iter()
+        .map(|t| del.tets[t as usize])
+        .collect();
+    let mesh = TetMesh::new(nodes, tets)?;
     stats.nodes = mesh.n_nodes();
     stats.tets = mesh.tets.len();
     stats.tet_volume_sum = mesh.volume();

@@ -106,6 +106,25 @@ pub fn hilbert_order(points: &[[f64; 3]]) -> Vec<u32> {
     keyed.into_iter().map(|(_, i)| i).collect()
 }
 
+/// Indices of `tets` in the order of their vertex centroids along the Hilbert curve of the box of
+/// `points` — the curve [`hilbert_order`] sorts the nodes by, so a run over the tets in this order
+/// walks the node arrays forwards (ties by index: deterministic).
+pub fn tet_order(points: &[[f64; 3]], tets: &[[u32; 4]]) -> Vec<u32> {
+    let q = Quantizer::new(points);
+    let mut keyed: Vec<(u64, u32)> = tets
+        .iter()
+        .enumerate()
+        .map(|(t, tet)| {
+            let c: [f64; 3] = std::array::from_fn(|k| {
+                0.25 * tet.iter().map(|&v| points[v as usize][k]).sum::<f64>()
+            });
+            (q.key(&c), t as u32)
+        })
+        .collect();
+    keyed.sort_unstable();
+    keyed.into_iter().map(|(_, t)| t).collect()
+}
+
 /// Biased randomized insertion order: seeded shuffle, rounds of doubling size, each round sorted
 /// along the Hilbert curve. Deterministic for a given `seed`.
 pub fn brio_order(points: &[[f64; 3]], seed: u64) -> Vec<u32> {
