@@ -8,8 +8,8 @@
 //! $T_1=2H/c$; mass-proportional damping with 10 % of critical on the first mode.
 //!
 //! Run: `cargo run --release --example explicit_tension -- [n=5] [periods=50] [parallel=0|1]
-//! [fused=0|1]` (parallel: rayon's pool, `RAYON_NUM_THREADS` threads; fused: one law update per
-//! facet and step instead of a force pass and a history pass).
+//! [fused=1|0]` (parallel: rayon's pool, `RAYON_NUM_THREADS` threads; fused, the default: one law
+//! update per facet and step instead of a force pass and a history pass).
 
 use ldpm::assembly::{DofConstraint, DofMapBuilder};
 use ldpm::dynamics::{
@@ -30,7 +30,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n: usize = args.first().map_or(Ok(5), |s| s.parse())?;
     let periods: f64 = args.get(1).map_or(Ok(50.0), |s| s.parse())?;
     let parallel = args.get(2).is_some_and(|s| s == "1");
-    let fused = args.get(3).is_some_and(|s| s == "1");
+    let fused = args.get(3).is_none_or(|s| s == "1");
     let (lx, h) = (10.0 * n as f64, 20.0 * n as f64);
 
     let t0 = Instant::now();
@@ -117,6 +117,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ramp_end = 500.0 * info.dt;
     let every = 200;
     println!("     step   time (s)  λ (mm)   load (N)  σ (MPa)  E_kin/W_ext  energy err");
+    let cpu0 = thread_cpu();
     let report = run(&mut cd, &term, every, &mut |r: &OutputRecord| {
         if r.load > peak.load {
             peak = *r;
@@ -137,6 +138,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             );
         }
     })?;
+    let cpu = cpu0.zip(thread_cpu()).map(|(a, b)| b - a);
+    let per = |t: f64| 1e9 * t / (report.steps as f64 * model.n_facets() as f64);
+    println!(
+        "{:.0} ns per facet per step (wall){}",
+        per(report.wall),
+        match cpu {
+            Some(c) if !parallel => format!(", {:.0} ns (CPU time of the stepping thread)", per(c)),
+            _ => String::new(),
+        }
+    );
     let last = report.last;
     println!(
         "setup {t_mesh:.2} s (mesh) + {t_setup:.2} s (masses, bounds); {} steps in {:.2} s \
@@ -168,4 +179,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         last.energies.relative_error()
     );
     Ok(())
+}
+
+/// CPU time of the calling thread, seconds (Linux `/proc/thread-self/schedstat`), unaffected by
+/// other processes sharing the cores; `None` where unavailable.
+fn thread_cpu() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(1e-9 * ns)
 }

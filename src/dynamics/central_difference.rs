@@ -21,10 +21,11 @@
 //! $r^n=M\ddot u^n+\zeta M\dot u^n+f^n_{int}$ on the full vector (the mass blocks couple a node's
 //! prescribed and free components). The load is $P^n=\hat u^Tr^n$, the force conjugate to $\lambda$.
 //!
-//! **Constitutive updates are explicit**: at every step the internal forces are evaluated at $u^n$
-//! with the committed histories, then the trial histories at $u^n$ are computed and committed by a
-//! swap (two preallocated buffers), so step $n+1$ sees the history of step $n$. Optionally one fused
-//! pass does both ([`UpdateScheme`]).
+//! **Constitutive updates are explicit**: by default one fused pass per step gives, facet by facet,
+//! the trial history at $u^n$ and the stress on its path (the return mapping), whose forces are
+//! $f^n_{int}$; the trial histories are committed by a swap (two preallocated buffers), so step
+//! $n+1$ sees the history of step $n$. Optionally the forces are evaluated at the committed
+//! histories first and the histories updated in a second pass ([`UpdateScheme::Separate`]).
 //!
 //! **Time step**: [`TimeStep::Auto`] takes $f_s\cdot2/\omega_{bound}$ from
 //! [`frequency_bound`] (safety $f_s=0.8$); optional mass scaling
@@ -99,7 +100,7 @@ pub struct ExplicitOptions {
     pub damping: f64,
     pub control: VelocityRamp,
     pub parallelism: Parallelism,
-    /// Separate force and history passes (default) or one fused pass.
+    /// One fused force-and-history pass (default) or separate force and history passes.
     pub update: UpdateScheme,
 }
 
@@ -114,7 +115,7 @@ impl Default for ExplicitOptions {
             damping: 0.0,
             control: VelocityRamp::default(),
             parallelism: Parallelism::Serial,
-            update: UpdateScheme::Separate,
+            update: UpdateScheme::Fused,
         }
     }
 }

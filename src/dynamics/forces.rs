@@ -1,14 +1,15 @@
 //! Internal forces and the explicit constitutive update of one step, serial or parallel.
 //!
 //! Two schemes ([`UpdateScheme`]):
-//! - [`UpdateScheme::Separate`] (default): $f_{int}$ at $u^n$ with the committed histories
+//! - [`UpdateScheme::Separate`]: $f_{int}$ at $u^n$ with the committed histories
 //!   ([`Model::internal_forces_into`]), then the trial histories at $u^n$
 //!   ([`Model::update_histories`]), committed by a swap — the protocol the static solvers use;
-//! - [`UpdateScheme::Fused`]: one pass per tet that gathers its DOFs and $\epsilon_V$ once and calls
+//! - [`UpdateScheme::Fused`] (default): one pass per tet that gathers its DOFs and $\epsilon_V$ once and calls
 //!   [`FacetLaw::update`] per facet; the returned stress, which lies on the path of the new history,
 //!   gives the forces (the explicit return mapping: stress and history updated together). Both
 //!   schemes give the same stress unless a branch switches at that step (see [`Update`](crate::material::Update)); the fused
-//!   pass evaluates each facet law once instead of twice.
+//!   pass evaluates each facet law once instead of twice, which halves the cost of a step (the
+//!   law evaluation is ≈ 90 % of it; `examples/explicit_tension.rs`).
 //!
 //! Every pass runs the model's per-tet facet loop (`model::tet`): the force kernel
 //! [`Model::tet_forces`], the fused kernel [`Model::tet_update`] or the history kernel
@@ -28,9 +29,9 @@ use crate::model::tet::par_tets;
 #[serde(rename_all = "snake_case")]
 pub enum UpdateScheme {
     /// Forces at the committed history, then [`Model::update_histories`].
-    #[default]
     Separate,
     /// One [`FacetLaw::update`] per facet gives both the stress and the history.
+    #[default]
     Fused,
 }
 
