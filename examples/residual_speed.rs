@@ -3,9 +3,13 @@
 //! 2 threads (bottom face fixed, the talk's law with all effects, state: seeded random field scaled
 //! to S = 3 times the elastic limit).
 //!
+//! `LDPM_LAW=elastic` uses the elastic law instead (the same cost on every facet, so the figures
+//! show the cost of the loop and its memory traffic alone).
+//!
 //! Run: `cargo run --release --example residual_speed [-- CELLS...]` (jittered box lattices, default
 //! 9 15 21 → 1,000 / 4,096 / 10,648 nodes) or `[-- mesh DIR...]` (meshes written by `ldpm mesh`).
-//! Prints milliseconds per residual (minimum of several runs), ns per facet, and the element-AD
+//! Prints milliseconds per residual (serial: mean CPU time over ≥ 0.4 s of runs; rayon: minimum
+//! wall time of several runs), ns per facet, and the element-AD
 //! tangent in law and tet mode as multiples of one serial f64 residual. Serial figures are CPU time
 //! of the thread (unaffected by other processes on the machine, apart from shared caches); the rayon
 //! figures are wall time, so they show a speed-up only where the cores are free.
@@ -15,7 +19,7 @@ use ldpm::boundary::{bottom_face_nodes, fixed_nodes_map};
 use ldpm::jacobian::state::scaled_state;
 use ldpm::jacobian::{ElementAd, ElementMode, JacobianBackend};
 use ldpm::lattice::block_lattice;
-use ldpm::material::{On, TalkLaw, TalkOptions, TalkParams};
+use ldpm::material::{Elastic, FacetLaw, On, TalkLaw, TalkOptions, TalkParams};
 use ldpm::mesh::TetMesh;
 use ldpm::model::{Model, Parallelism};
 use ldpm::tessellation::delaunay::hilbert::tet_order;
@@ -41,19 +45,25 @@ fn time(reps: usize, mut f: impl FnMut()) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// Minimum CPU time of the calling thread over `reps` runs of `f` (single-threaded work), seconds;
-/// wall time where the thread clock is unavailable.
+/// Mean CPU time of the calling thread per run of `f` (single-threaded work), seconds: runs
+/// are repeated until the thread has spent `MIN_CPU` seconds, because the thread clock advances in
+/// scheduler ticks (a few ms) on some kernels. Minimum wall time of `reps` runs where the thread
+/// clock is unavailable.
 fn cpu(reps: usize, mut f: impl FnMut()) -> f64 {
-    (0..reps)
-        .map(|_| {
-            let (t, c) = (Instant::now(), thread_cpu());
-            f();
-            match (c, thread_cpu()) {
-                (Some(a), Some(b)) => b - a,
-                _ => t.elapsed().as_secs_f64(),
-            }
-        })
-        .fold(f64::INFINITY, f64::min)
+    const MIN_CPU: f64 = 0.4;
+    let Some(c0) = thread_cpu() else {
+        return time(reps, f);
+    };
+    f(); // warm-up
+    let (c1, mut runs) = (thread_cpu().unwrap_or(c0), 0usize);
+    loop {
+        f();
+        runs += 1;
+        let spent = thread_cpu().unwrap_or(c1) - c1;
+        if runs >= reps && spent >= MIN_CPU {
+            return spent / runs as f64;
+        }
+    }
 }
 
 fn pool(n: usize) -> rayon::ThreadPool {
@@ -63,16 +73,17 @@ fn pool(n: usize) -> rayon::ThreadPool {
         .expect("thread pool")
 }
 
-/// Timings of one mesh; returns the serial residual time (s).
-fn run(label: &str, mesh: TetMesh, tangents: bool) -> Result<f64, Box<dyn std::error::Error>> {
+/// Timings of one mesh with `law`; returns the serial residual time (s).
+fn run<L: FacetLaw>(
+    label: &str,
+    law: L,
+    mesh: TetMesh,
+    tangents: bool,
+) -> Result<f64, Box<dyn std::error::Error>> {
     let tess = Tessellation::new(mesh, &TessellationOptions::default())?;
     let fixed = bottom_face_nodes(&tess.mesh);
     let dofs = fixed_nodes_map(tess.n_nodes(), &fixed);
     let (nodes, tets, facets) = (tess.n_nodes(), tess.n_tets(), tess.n_facets());
-    let law = TalkLaw::<On, On, On>::new(
-        TalkParams::builtin("three_point_bending")?,
-        TalkOptions::default(),
-    )?;
     let mut sys = System::new(Model::new(tess, law)?, dofs)?;
     let n = sys.n_unknowns();
     let h = sys.model.initial_history();
@@ -138,6 +149,7 @@ fn sorted(mesh: &TetMesh) -> Result<TetMesh, ldpm::MeshError> {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    let elastic = std::env::var("LDPM_LAW").as_deref() == Ok("elastic");
     let meshes: Vec<(String, TetMesh)> = if args.first().map(String::as_str) == Some("mesh") {
         args[1..]
             .iter()
@@ -168,8 +180,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("|---|---|---|---|---|---|---|");
     for (label, mesh) in meshes {
         let hil = sorted(&mesh)?;
-        let given = run(&format!("{label}, as given"), mesh, false)?;
-        let curve = run(&format!("{label}, Hilbert"), hil, true)?;
+        let (given, curve) = if elastic {
+            let law = || Elastic::new(57_180.0, 0.25);
+            (
+                run(&format!("{label}, as given"), law()?, mesh, false)?,
+                run(&format!("{label}, Hilbert"), law()?, hil, true)?,
+            )
+        } else {
+            let law = || {
+                TalkLaw::<On, On, On>::new(
+                    TalkParams::builtin("three_point_bending")?,
+                    TalkOptions::default(),
+                )
+            };
+            (
+                run(&format!("{label}, as given"), law()?, mesh, false)?,
+                run(&format!("{label}, Hilbert"), law()?, hil, true)?,
+            )
+        };
         println!("|   Hilbert / given: {:.3} |", curve / given);
     }
     Ok(())
