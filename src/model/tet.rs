@@ -6,7 +6,7 @@
 //! $$\epsilon_V=\frac1{3V_0}\sum_{v=0}^{3}\frac{\partial V}{\partial x_v}\cdot u_v
 //! \qquad(\text{zero when the law ignores it}),$$
 //! then visits each facet $k$ of the tet with its strain
-//! $\epsilon_k=(\epsilon_N,\epsilon_M,\epsilon_L,\epsilon_V)$, $\epsilon_{N,M,L}=P_k[u_C]/l_e$ (spec §2.2), and
+//! $\epsilon_k=(\epsilon_N,\epsilon_M,\epsilon_L,\epsilon_V)$, $\epsilon_{N,M,L}=P_k\lbrack u_C\rbrack/l_e$ (spec §2.2), and
 //! its geometry. What is done per facet is the caller's closure: accumulate the resisting forces
 //! $F_i=-A_k[t;r_i\times t]$, $F_j=A_k[t;r_j\times t]$ (spec §2.3, [`add_facet_forces`]); build the
 //! law-level tangent; or update the history (the explicit return mapping). The closure is a generic
