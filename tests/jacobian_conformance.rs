@@ -169,6 +169,16 @@ struct Damage<const VOL: bool> {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct Kappa(f64);
 
+impl ldpm::material::Words for Kappa {
+    const WORDS: usize = 1;
+    fn write_words(&self, out: &mut Vec<f64>) {
+        out.push(self.0);
+    }
+    fn read_words(w: &[f64]) -> Result<Self, String> {
+        Ok(Kappa(w[0]))
+    }
+}
+
 impl<const VOL: bool> FacetLaw for Damage<VOL> {
     type Consts = ();
     type History = Kappa;

@@ -652,4 +652,114 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
     pub fn histories(&self) -> &[L::History] {
         &self.committed
     }
+
+    /// The whole evolving state as `f64` words, for checkpoints: the step index, the three
+    /// levels of reduced and full displacements, the internal forces of the last two steps, the
+    /// initial velocity, the energy accumulators, the last record and the committed and trial
+    /// histories ([`crate::material::Words`]). A solver built the same way (same model, map and
+    /// options) and given these words by [`Self::restore_state_words`] continues bit for bit as
+    /// this one would.
+    pub fn state_words(&self, out: &mut Vec<f64>) {
+        let r = &self.last;
+        out.extend([
+            self.step as f64,
+            self.ur[0].len() as f64,
+            self.u[0].len() as f64,
+            self.committed.len() as f64,
+        ]);
+        for v in self.ur.iter().chain(&self.u) {
+            out.extend_from_slice(v);
+        }
+        out.extend_from_slice(&self.f_int);
+        out.extend_from_slice(&self.f_int_prev);
+        out.extend_from_slice(&self.v0);
+        self.energy.write_words(out);
+        let e = &r.energies;
+        out.extend([
+            r.step as f64,
+            r.time,
+            r.control,
+            r.load,
+            r.switched as f64,
+            e.kinetic,
+            e.initial_kinetic,
+            e.internal,
+            e.external,
+            e.damping,
+        ]);
+        crate::material::words::write_all(&self.committed, out);
+        crate::material::words::write_all(&self.trial, out);
+    }
+
+    /// Restores the state written by [`Self::state_words`]. Errors (naming the mismatch) when the
+    /// words do not fit this solver's sizes.
+    pub fn restore_state_words(&mut self, w: &[f64]) -> Result<(), DynamicsError> {
+        use crate::material::Words;
+        let bad = |reason: String| DynamicsError::BadParameter {
+            name: "checkpoint state",
+            value: w.len() as f64,
+            reason,
+        };
+        let count = |x: f64| {
+            (x >= 0.0 && x.fract() == 0.0 && x < 9e15)
+                .then_some(x as usize)
+                .ok_or_else(|| bad(format!("{x} is not a count")))
+        };
+        if w.len() < 4 {
+            return Err(bad("no header".into()));
+        }
+        let (nr, nf, nk) = (self.ur[0].len(), self.u[0].len(), self.committed.len());
+        let sizes = [count(w[1])?, count(w[2])?, count(w[3])?];
+        if sizes != [nr, nf, nk] {
+            return Err(bad(format!(
+                "sizes (reduced, full, facets) {sizes:?}, this solver has {:?}",
+                [nr, nf, nk]
+            )));
+        }
+        let hw = <L::History as Words>::WORDS;
+        let total = 4 + 3 * nr + 3 * nf + 2 * nf + nr + EnergyAccount::WORDS + 10 + 2 * nk * hw;
+        if w.len() != total {
+            return Err(bad(format!("{} words, expected {total}", w.len())));
+        }
+        let step = count(w[0])?;
+        let mut at = 4;
+        let mut take = |n: usize| {
+            let s = &w[at..at + n];
+            at += n;
+            s
+        };
+        for v in self.ur.iter_mut() {
+            v.copy_from_slice(take(nr));
+        }
+        for v in self.u.iter_mut() {
+            v.copy_from_slice(take(nf));
+        }
+        self.f_int.copy_from_slice(take(nf));
+        self.f_int_prev.copy_from_slice(take(nf));
+        self.v0.copy_from_slice(take(nr));
+        self.energy = EnergyAccount::read_words(take(EnergyAccount::WORDS)).map_err(bad)?;
+        let r = take(10);
+        let last = OutputRecord {
+            step: count(r[0])?,
+            time: r[1],
+            control: r[2],
+            load: r[3],
+            switched: count(r[4])?,
+            energies: Energies {
+                kinetic: r[5],
+                initial_kinetic: r[6],
+                internal: r[7],
+                external: r[8],
+                damping: r[9],
+            },
+            wall: 0.0,
+        };
+        let committed = take(nk * hw);
+        let trial = take(nk * hw);
+        crate::material::words::read_all(committed, &mut self.committed).map_err(bad)?;
+        crate::material::words::read_all(trial, &mut self.trial).map_err(bad)?;
+        self.last = last;
+        self.step = step;
+        Ok(())
+    }
 }

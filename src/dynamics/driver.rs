@@ -1,6 +1,8 @@
 //! The run loop of the explicit solver: steps until a termination criterion holds and hands every
 //! output step to an [`Observer`] as the run goes (a run that fails has already delivered what it
-//! computed). A non-finite state ends the run with the error of [`CentralDifference::step`].
+//! computed). A non-finite state ends the run with the error of [`CentralDifference::step`]; an
+//! observer may end it after any step ([`Observer::stop_requested`]). `max_steps` counts the steps
+//! of this call (a resumed stepper passes the steps it has left).
 
 use super::central_difference::{CentralDifference, OutputRecord};
 use crate::error::DynamicsError;
@@ -34,6 +36,8 @@ pub enum StopReason {
     TargetControl,
     EndTime,
     MaxSteps,
+    /// The observer asked to stop ([`Observer::stop_requested`]).
+    Interrupted,
 }
 
 /// Summary of a run.
@@ -57,6 +61,11 @@ pub struct RunReport {
 /// Receives output steps, with read access to the stepper (displacements, histories, reactions).
 pub trait Observer<L: FacetLaw> {
     fn on_output(&mut self, record: &OutputRecord, stepper: &CentralDifference<'_, L>);
+    /// Whether the run should stop now (asked after every step; one call per step, keep it
+    /// cheap). The run then ends with [`StopReason::Interrupted`] after the completed step.
+    fn stop_requested(&self) -> bool {
+        false
+    }
 }
 
 impl<L: FacetLaw, F: FnMut(&OutputRecord)> Observer<L> for F {
@@ -136,6 +145,7 @@ pub fn run<L: FacetLaw, O: Observer<L> + ?Sized>(
         if stop.is_some() || rec.step % output_every == 0 {
             observer.on_output(&rec, stepper);
         }
+        let stop = stop.or_else(|| observer.stop_requested().then_some(StopReason::Interrupted));
         if let Some(s) = stop {
             break (s, rec);
         }

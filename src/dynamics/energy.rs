@@ -113,6 +113,50 @@ impl EnergyAccount {
     pub fn energies(&self) -> Energies {
         self.e
     }
+
+    /// The sums as [`EnergyAccount::WORDS`] `f64` words (for checkpoints).
+    pub fn write_words(&self, out: &mut Vec<f64>) {
+        let e = &self.e;
+        out.extend([
+            e.kinetic,
+            e.initial_kinetic,
+            e.internal,
+            e.external,
+            e.damping,
+            self.prev_load,
+            self.prev_lambda,
+            self.prev_kinetic,
+            self.started as u8 as f64,
+        ]);
+    }
+
+    /// Number of words of [`EnergyAccount::write_words`].
+    pub const WORDS: usize = 9;
+
+    /// Reads [`EnergyAccount::write_words`]'s words back.
+    pub fn read_words(w: &[f64]) -> Result<Self, String> {
+        if w.len() != Self::WORDS {
+            return Err(format!("energy account: {} words, expected {}", w.len(), Self::WORDS));
+        }
+        let started = match w[8] {
+            0.0 => false,
+            1.0 => true,
+            x => return Err(format!("energy account: started flag {x} is neither 0 nor 1")),
+        };
+        Ok(Self {
+            e: Energies {
+                kinetic: w[0],
+                initial_kinetic: w[1],
+                internal: w[2],
+                external: w[3],
+                damping: w[4],
+            },
+            prev_load: w[5],
+            prev_lambda: w[6],
+            prev_kinetic: w[7],
+            started,
+        })
+    }
 }
 
 /// $\tfrac12(f_0+f_1)\cdot(u_1-u_0)$ without temporaries.

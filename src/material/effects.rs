@@ -22,12 +22,14 @@
 //! [`Effects`] is the run-time set a scene names; `LawSpec` (see `spec`) turns it into one of the
 //! monomorphised laws.
 
+use super::words::Words;
 use crate::error::MaterialError;
 use std::fmt::Debug;
 
-/// What a history slot may hold: a small named `Copy` struct or `()`.
-pub trait Part: Copy + Debug + Default + PartialEq + Send + Sync + 'static {}
-impl<T: Copy + Debug + Default + PartialEq + Send + Sync + 'static> Part for T {}
+/// What a history slot may hold: a small named `Copy` struct or `()`, storable as words
+/// ([`Words`], for checkpoints).
+pub trait Part: Copy + Debug + Default + PartialEq + Send + Sync + Words + 'static {}
+impl<T: Copy + Debug + Default + PartialEq + Send + Sync + Words + 'static> Part for T {}
 
 /// Compile-time switch of one effect.
 pub trait Toggle: Copy + Debug + Default + PartialEq + Send + Sync + 'static {

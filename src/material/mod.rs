@@ -41,6 +41,7 @@ pub mod regularize;
 pub mod spec;
 pub mod talk;
 pub mod transition;
+pub mod words;
 
 pub use cusatis2011::Cusatis2011;
 pub use effects::{Effects, Off, On, Toggle};
@@ -51,6 +52,7 @@ pub use params::{
 };
 pub use spec::{LawName, LawSpec, LawVisitor, MaterialSpec};
 pub use talk::TalkLaw;
+pub use words::Words;
 
 use crate::error::MaterialError;
 use crate::scalar::Scalar;
@@ -95,8 +97,9 @@ pub struct Update<H> {
 pub trait FacetLaw: Send + Sync + Debug {
     /// Per-facet constants computed once from the geometry.
     type Consts: Copy + Debug + Send + Sync;
-    /// Per-facet history (a small named `Copy` struct; `()` for history-free laws).
-    type History: Copy + Debug + Default + PartialEq + Send + Sync;
+    /// Per-facet history (a small named `Copy` struct; `()` for history-free laws), storable as
+    /// words for checkpoints ([`Words`]).
+    type History: Copy + Debug + Default + PartialEq + Send + Sync + Words;
     /// Whether the stress depends on the volumetric strain $\epsilon_V$ (compression effect). When
     /// false the kinematics does not compute $\epsilon_V$ and the facet strain's `v` is zero.
     const USES_VOLUMETRIC: bool;

@@ -12,12 +12,16 @@
 //! that $\Delta t$ becomes $m$ times the unscaled stable step; the added mass fraction is in the
 //! summary's reason-free fields of `dt` and the log.
 
+use super::checkpoint::{self, Cadence, Checkpoint, CheckpointError};
 use super::fields::FacetFields;
+use super::guard::{self, NonFinite};
 use super::outputs::{Outputs, measure_values};
 use super::{Begun, Hooks, RunError, Status, Summary, begin, fail_early};
 use crate::dynamics::{
-    CentralDifference, ExplicitOptions, Observer, OutputRecord, Termination, TimeStep, VelocityRamp,
+    CentralDifference, ExplicitOptions, Observer, OutputRecord, RunReport, Termination, TimeStep,
+    VelocityRamp,
 };
+use crate::error::DynamicsError;
 use crate::material::FacetLaw;
 use crate::scene::build::Setup;
 use std::path::Path;
@@ -29,6 +33,25 @@ pub fn run<L: FacetLaw + 'static>(
     law: L,
     out: &Path,
     hooks: &mut dyn Hooks,
+) -> Result<Summary, RunError> {
+    run_from(setup, law, out, hooks, None)
+}
+
+fn section_err(c: &Checkpoint, section: &str, reason: String) -> CheckpointError {
+    CheckpointError::Section {
+        path: c.path().to_path_buf(),
+        section: section.into(),
+        reason,
+    }
+}
+
+/// Runs the setup with law `law` explicitly, from the start or from the checkpoint `resume`.
+pub fn run_from<L: FacetLaw + 'static>(
+    setup: &Setup,
+    law: L,
+    out: &Path,
+    hooks: &mut dyn Hooks,
+    resume: Option<&Checkpoint>,
 ) -> Result<Summary, RunError> {
     let s = &setup.scene.solver;
     let Begun {
@@ -51,6 +74,7 @@ pub fn run<L: FacetLaw + 'static>(
             "damping",
             "balance_error",
         ],
+        resume,
     )?;
     let map = &setup.dofs;
     // Control rate of the pattern: control(û, u_r = 0).
@@ -135,8 +159,54 @@ pub fn run<L: FacetLaw + 'static>(
         peak: (f64::NEG_INFINITY, 0.0),
         row: 0,
         reactions: vec![0.0; map.n_full()],
+        cadence: Cadence::new(&setup.scene.output),
+        words: Vec::new(),
     };
-    let result = crate::dynamics::run(cd, &termination, every, &mut obs);
+    if let Some(c) = resume {
+        obs.row = c.count("counters", 0)?;
+        let w = c.words_n("counters", 3)?;
+        obs.peak = (w[1], w[2]);
+        obs.fields
+            .read_words(c.words("fields")?)
+            .map_err(|r| section_err(c, "fields", r))?;
+        cd.restore_state_words(c.words("explicit")?)
+            .map_err(|e| section_err(c, "explicit", e.to_string()))?;
+    }
+    // A resumed state may already meet a criterion (its checkpoint was the last output row).
+    let last = cd.record();
+    let direction = lambda_target.signum();
+    let done = if cd.steps() > 0 && last.control * direction >= lambda_target * direction {
+        Some(crate::dynamics::StopReason::TargetControl)
+    } else if cd.steps() >= termination.max_steps {
+        Some(crate::dynamics::StopReason::MaxSteps)
+    } else {
+        None
+    };
+    let result = match done {
+        Some(stop) => Ok(RunReport {
+            stop,
+            steps: 0,
+            dt: cd.dt(),
+            peak_load: obs.peak.0,
+            max_relative_energy_error: last.energies.relative_error(),
+            last,
+            wall: 0.0,
+        }),
+        None => {
+            let left = Termination {
+                max_steps: termination.max_steps - cd.steps(),
+                ..termination
+            };
+            crate::dynamics::run(cd, &left, every, &mut obs)
+        }
+    };
+    let interrupted = matches!(&result, Ok(r) if r.stop == crate::dynamics::StopReason::Interrupted);
+    if interrupted {
+        let c = obs.checkpoint(cd);
+        if let Err(e) = c.write(obs.outputs.dir()) {
+            obs.error.get_or_insert(e);
+        }
+    }
     let ExplicitObserver {
         mut outputs,
         fields,
@@ -158,17 +228,46 @@ pub fn run<L: FacetLaw + 'static>(
     match result {
         Ok(rep) => {
             use crate::dynamics::StopReason as S;
-            if rep.stop != S::TargetControl {
-                summary.status = Status::Stopped;
-                summary.reason = Some(format!(
-                    "{:?} before the target ({} steps)",
-                    rep.stop, rep.steps
-                ));
+            match rep.stop {
+                S::TargetControl => {}
+                S::Interrupted => {
+                    summary.status = Status::Interrupted;
+                    summary.reason = Some(format!(
+                        "interrupted at step {} (a checkpoint holds it: resume with --resume)",
+                        cd.steps()
+                    ));
+                }
+                stop => {
+                    summary.status = Status::Stopped;
+                    summary.reason = Some(format!(
+                        "{stop:?} before the target ({} steps)",
+                        cd.steps()
+                    ));
+                }
             }
         }
         Err(e) => {
             summary.status = Status::Failed;
-            summary.reason = Some(e.to_string());
+            if let DynamicsError::NonFinite { what, step, .. } = &e {
+                let nf = NonFinite {
+                    what: what.to_string(),
+                    phase: "step".into(),
+                    increment: *step,
+                    explicit: true,
+                    node: None,
+                    facet: None,
+                    facet_tet: None,
+                    facet_nodes: None,
+                    facet_quantity: None,
+                };
+                // Step n read u^n (still the current displacements: the failed step did not
+                // rotate) and wrote the histories of step n.
+                let nf = guard::locate(cd.model(), cd.displacements(), cd.histories(), nf);
+                summary.reason = Some(format!("{e}; {nf}"));
+                summary.non_finite = Some(nf);
+            } else {
+                summary.reason = Some(e.to_string());
+            }
         }
     }
     outputs.snapshot(
@@ -194,6 +293,27 @@ struct ExplicitObserver<'a> {
     peak: (f64, f64),
     row: usize,
     reactions: Vec<f64>,
+    cadence: Cadence,
+    /// Scratch of the checkpoint's solver state.
+    words: Vec<f64>,
+}
+
+impl ExplicitObserver<'_> {
+    /// The checkpoint of the solver's current state.
+    fn checkpoint<L: FacetLaw>(&mut self, cd: &CentralDifference<'_, L>) -> Checkpoint {
+        let mut c = checkpoint::header(self.setup, "explicit");
+        c.put_words(
+            "counters",
+            vec![self.row as f64, self.peak.0, self.peak.1],
+        );
+        self.words.clear();
+        cd.state_words(&mut self.words);
+        c.put_words("explicit", self.words.clone());
+        let mut w = Vec::new();
+        self.fields.write_words(&mut w);
+        c.put_words("fields", w);
+        c
+    }
 }
 
 impl<L: FacetLaw> Observer<L> for ExplicitObserver<'_> {
@@ -235,9 +355,22 @@ impl<L: FacetLaw> Observer<L> for ExplicitObserver<'_> {
             self.outputs
                 .snapshot(self.row, r.time, &cd.model().tess, u, &self.fields, false)
         });
+        // The row goes first: a checkpoint never holds more rows than the file.
+        let res = res.and_then(|_| {
+            if self.cadence.due(self.row) {
+                let c = self.checkpoint(cd);
+                c.write(self.outputs.dir())
+            } else {
+                Ok(())
+            }
+        });
         if let Err(err) = res {
             self.error = Some(err);
         }
         self.hooks.increment(self.row, r.control, control, r.load);
+    }
+
+    fn stop_requested(&self) -> bool {
+        self.error.is_some() || self.hooks.stop_requested()
     }
 }

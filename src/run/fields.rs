@@ -87,6 +87,39 @@ impl FacetFields {
         }
     }
 
+    /// The evolving fields as `f64` words (for checkpoints): per facet strain (3), stress (3),
+    /// work, dissipated energy, opening and damage.
+    pub fn write_words(&self, out: &mut Vec<f64>) {
+        out.reserve(10 * self.work.len());
+        for k in 0..self.work.len() {
+            out.extend_from_slice(&self.strain[k]);
+            out.extend_from_slice(&self.stress[k]);
+            out.extend([
+                self.work[k],
+                self.dissipated[k],
+                self.opening[k],
+                self.damage[k],
+            ]);
+        }
+    }
+
+    /// Reads [`FacetFields::write_words`]'s words back (same number of facets).
+    pub fn read_words(&mut self, w: &[f64]) -> Result<(), String> {
+        let n = self.work.len();
+        if w.len() != 10 * n {
+            return Err(format!("{} words for the fields of {n} facets", w.len()));
+        }
+        for (k, c) in w.chunks_exact(10).enumerate() {
+            self.strain[k] = [c[0], c[1], c[2]];
+            self.stress[k] = [c[3], c[4], c[5]];
+            self.work[k] = c[6];
+            self.dissipated[k] = c[7];
+            self.opening[k] = c[8];
+            self.damage[k] = c[9];
+        }
+        Ok(())
+    }
+
     /// $\sum_k (W_k-U_k)$, N·mm.
     pub fn total_dissipated(&self) -> f64 {
         self.dissipated.iter().sum()

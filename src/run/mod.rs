@@ -7,16 +7,30 @@
 //!   with the error), counts, peak load and its control displacement, wall seconds per phase, peak
 //!   resident memory; written atomically (temporary file, then rename) at the end of every run;
 //! - `response.png` / `response.svg`: the curve the experiment is read by;
-//! - `facets.pvd` / `nodes.pvd` with `vtu/*.vtu` pieces every `[output] vtu_every` increments.
+//! - `facets.pvd` / `nodes.pvd` with `vtu/*.vtu` pieces every `[output] vtu_every` increments;
+//! - `checkpoint.bin`: the state to continue from ([`checkpoint`]), every `[output]
+//!   checkpoint_every` increments or `checkpoint_seconds` of wall time, replaced atomically.
+//!
+//! [`resume`] continues a run from its checkpoint: `response.csv` keeps the rows up to the
+//! checkpoint and the run computes the rest exactly as the uninterrupted run does (the file ends
+//! byte-identical to the uninterrupted run's); the VTU series continues.
+//!
+//! A run stops early, with every output flushed and a checkpoint written, when
+//! [`Hooks::stop_requested`] says so (the CLI's SIGINT/SIGTERM handler): status `interrupted`. A
+//! NaN or infinity ends it with status `failed` and the place it arose ([`guard`]).
 //!
 //! The library prints nothing: progress goes to a [`Hooks`] implementation (the CLI's progress bar).
 //! Only the effects the scene names are compiled into the run: the law is dispatched once
 //! ([`crate::material::LawVisitor`]) into the monomorphised law of exactly those effects.
 
+pub mod checkpoint;
 pub mod explicit;
 pub mod fields;
+pub mod guard;
 pub mod outputs;
 pub mod statics;
+
+pub use checkpoint::{Checkpoint, CheckpointError};
 
 use crate::error::SceneError;
 use crate::material::{FacetLaw, LawVisitor};
@@ -33,6 +47,12 @@ pub trait Hooks {
     fn increment(&mut self, _increment: usize, _lambda: f64, _control: f64, _load: f64) {}
     /// A line of information (cut-backs, warnings).
     fn message(&mut self, _text: &str) {}
+    /// Whether the run should stop now (asked before every static increment and after every
+    /// explicit step; keep it cheap). The run then ends with status `interrupted` after writing a
+    /// checkpoint.
+    fn stop_requested(&self) -> bool {
+        false
+    }
 }
 
 /// Hooks that ignore everything.
@@ -46,6 +66,20 @@ pub enum Status {
     Completed,
     Stopped,
     Failed,
+    /// Stopped on request ([`Hooks::stop_requested`]); a checkpoint holds the last state.
+    Interrupted,
+}
+
+impl Status {
+    /// The name `summary.json` uses.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Status::Completed => "completed",
+            Status::Stopped => "stopped",
+            Status::Failed => "failed",
+            Status::Interrupted => "interrupted",
+        }
+    }
 }
 
 /// Wall seconds per phase.
@@ -104,6 +138,12 @@ pub struct Summary {
     pub bytes_allocated: Option<u64>,
     /// Outputs written.
     pub files: Vec<String>,
+    /// Where a non-finite value stopped the run (status `failed`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub non_finite: Option<guard::NonFinite>,
+    /// The increment (explicit: output row) of the checkpoint this run was resumed from.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub resumed_from: Option<usize>,
 }
 
 /// Errors that end a run before or outside the solver (bad input, output I/O). Solver failures are
@@ -120,6 +160,8 @@ pub enum RunError {
     },
     #[error("model: {0}")]
     Model(String),
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
 }
 
 pub(crate) fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
@@ -142,22 +184,72 @@ pub fn run(setup: &Setup, out: &Path, hooks: &mut dyn Hooks) -> Result<Summary, 
     std::fs::create_dir_all(out).map_err(io_err(out))?;
     setup
         .law
-        .visit(WithLaw { setup, out, hooks })
+        .visit(WithLaw {
+            setup,
+            out,
+            hooks,
+            resume: None,
+        })
         .map_err(|e| RunError::Model(e.to_string()))?
+}
+
+/// Continues the run in `dir` from its checkpoint `ckpt` (read by [`Checkpoint::read`]), which
+/// must belong to `setup`'s scene ([`Checkpoint::check_scene`] is checked here too). A checkpoint
+/// of increment 0 (written before the first increment) starts the run again.
+pub fn resume(
+    setup: &Setup,
+    dir: &Path,
+    ckpt: &Checkpoint,
+    hooks: &mut dyn Hooks,
+) -> Result<Summary, RunError> {
+    ckpt.check_scene(&setup.scene)?;
+    let kind = ckpt.text("kind")?;
+    let expected = checkpoint_kind(setup);
+    if kind != expected {
+        return Err(CheckpointError::Kind {
+            path: ckpt.path().to_path_buf(),
+            found: kind.into(),
+            expected: expected.into(),
+        }
+        .into());
+    }
+    if ckpt.count("counters", 0)? == 0 {
+        return run(setup, dir, hooks);
+    }
+    setup
+        .law
+        .visit(WithLaw {
+            setup,
+            out: dir,
+            hooks,
+            resume: Some(ckpt),
+        })
+        .map_err(|e| RunError::Model(e.to_string()))?
+}
+
+/// `static` or `explicit`: the kind of checkpoint a setup's run writes.
+pub(crate) fn checkpoint_kind(setup: &Setup) -> &'static str {
+    match setup.scene.solver.stepper {
+        StepperName::Explicit => "explicit",
+        _ => "static",
+    }
 }
 
 struct WithLaw<'a> {
     setup: &'a Setup,
     out: &'a Path,
     hooks: &'a mut dyn Hooks,
+    resume: Option<&'a Checkpoint>,
 }
 
 impl LawVisitor for WithLaw<'_> {
     type Output = Result<Summary, RunError>;
     fn visit<L: FacetLaw + 'static>(self, law: L) -> Self::Output {
         match self.setup.scene.solver.stepper {
-            StepperName::Explicit => explicit::run(self.setup, law, self.out, self.hooks),
-            _ => statics::run(self.setup, law, self.out, self.hooks),
+            StepperName::Explicit => {
+                explicit::run_from(self.setup, law, self.out, self.hooks, self.resume)
+            }
+            _ => statics::run_from(self.setup, law, self.out, self.hooks, self.resume),
         }
     }
 }
@@ -171,19 +263,35 @@ pub(crate) struct Begun<L: FacetLaw> {
     pub start: std::time::Instant,
 }
 
+/// With `resume`, the outputs are reopened keeping the rows of the checkpoint and the summary
+/// notes the checkpoint; otherwise they are created and a checkpoint of increment 0 is written.
 pub(crate) fn begin<L: FacetLaw>(
     setup: &Setup,
     law: L,
     out: &Path,
     columns: &[&str],
+    resume: Option<&Checkpoint>,
 ) -> Result<Begun<L>, RunError> {
     let start = std::time::Instant::now();
     let model = crate::model::Model::new(setup.tess.clone(), law)
         .map_err(|e| RunError::Model(e.to_string()))?;
-    let summary = base_summary(setup, model.law.name());
+    let mut summary = base_summary(setup, model.law.name());
     let mut all = outputs::measure_columns(setup);
     all.extend(columns.iter().map(|c| c.to_string()));
-    let outputs = outputs::Outputs::create(out, all, setup)?;
+    let outputs = match resume {
+        Some(c) => {
+            let rows = c.count("counters", 0)?;
+            summary.resumed_from = Some(rows);
+            outputs::Outputs::reopen(out, all, setup, rows)?
+        }
+        None => {
+            let o = outputs::Outputs::create(out, all, setup)?;
+            let mut c = checkpoint::header(setup, checkpoint_kind(setup));
+            c.put_words("counters", vec![0.0]);
+            c.write(out)?;
+            o
+        }
+    };
     Ok(Begun {
         model,
         summary,
@@ -238,5 +346,7 @@ pub(crate) fn base_summary(setup: &Setup, law_name: &'static str) -> Summary {
         peak_rss_bytes: None,
         bytes_allocated: None,
         files: Vec::new(),
+        non_finite: None,
+        resumed_from: None,
     }
 }

@@ -99,6 +99,57 @@ impl Outputs {
         })
     }
 
+    /// Reopens the outputs of an interrupted run to continue after `rows` rows: `response.csv`
+    /// keeps its header and first `rows` rows (later ones, and a torn last line, are cut), the
+    /// rows are read back for the plot, and the VTU series continues with the steps its `.pvd`
+    /// files list (later steps are replaced as the run writes them again).
+    pub fn reopen(
+        dir: &Path,
+        columns: Vec<String>,
+        setup: &Setup,
+        rows: usize,
+    ) -> Result<Self, RunError> {
+        let t = Instant::now();
+        let path = dir.join("response.csv");
+        let names: Vec<&str> = columns.iter().map(String::as_str).collect();
+        let response =
+            ResponseWriter::append_keeping(&path, &names, rows).map_err(io_err(&path))?;
+        let (_, mut kept) = crate::io::response::read_response(&path).map_err(io_err(&path))?;
+        kept.truncate(rows);
+        let o = &setup.scene.output;
+        let series = if o.vtu_every > 0 {
+            let enc = if o.vtu_ascii {
+                Encoding::Ascii
+            } else {
+                Encoding::Base64
+            };
+            Some(VtuSeries::resume(dir, enc).map_err(io_err(dir))?)
+        } else {
+            None
+        };
+        let snapshots = series.as_ref().map_or(0, |s| s.len());
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            response,
+            columns,
+            rows: kept,
+            series,
+            vtu_every: o.vtu_every,
+            snapshots,
+            seconds: t.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// Rows written so far (those kept on reopening included).
+    pub fn rows(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// The output directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
     /// Appends one row (flushed).
     pub fn row(&mut self, values: Vec<f64>) -> Result<(), RunError> {
         let t = Instant::now();
@@ -207,6 +258,9 @@ impl Outputs {
                 source: std::io::Error::other(e.to_string()),
             })?;
             files.extend(["response.png".to_string(), "response.svg".to_string()]);
+        }
+        if super::checkpoint::path_in(&self.dir).is_file() {
+            files.push(super::checkpoint::FILE.into());
         }
         files.push("summary.json".into());
         self.seconds += t.elapsed().as_secs_f64();

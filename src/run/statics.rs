@@ -11,9 +11,12 @@
 //! Unloading–reloading cycles (displacement control): the run visits `target`, then every value of
 //! `cycles` in turn, reversing the sign of $\Delta\lambda$ at each turn.
 
+use super::checkpoint::{self, Cadence, Checkpoint, CheckpointError};
 use super::fields::FacetFields;
+use super::guard::{self, NonFinite};
 use super::outputs::{Outputs, measure_values};
 use super::{Begun, Hooks, RunError, Status, Summary, begin, fail_early};
+use crate::material::words;
 use crate::assembly::System;
 use crate::jacobian::ForwardAd;
 use crate::jacobian::{AnyBackend, ColoredAd, ColoringOptions, ElementAd, ElementMode, FiniteDiff};
@@ -28,7 +31,7 @@ use crate::solve::lattice::LatticeProblem;
 use crate::solve::{
     ArcLength, ArcLengthOptions, AttemptFailure, Convergence, DisplacementControl,
     DisplacementControlOptions, Driver, DriverOptions, IncrementRecord, InitialStep, Observer,
-    PathSwitch, RunReport, SignRule, SolveError, SolverState, StaticProblem, StopReason,
+    PathSwitch, RunReport, SignRule, SolveError, SolverState, StaticProblem, Stepper, StopReason,
     TangentPolicy, Termination,
 };
 use std::path::Path;
@@ -126,18 +129,101 @@ struct RunObserver<'a, L: FacetLaw> {
     hooks: &'a mut dyn Hooks,
     error: Option<RunError>,
     peak: (f64, f64),
+    /// Sums over the converged increments (restored ones included).
+    iterations: usize,
+    cutbacks: usize,
+    /// The loading segment (unloading–reloading cycles) and its direction.
+    segment: usize,
+    direction: f64,
+    /// The stepper's state after the last converged increment.
+    stepper_state: Vec<f64>,
+    cadence: Cadence,
+    non_finite: Option<NonFinite>,
     _law: std::marker::PhantomData<L>,
 }
 
+impl<L: FacetLaw> RunObserver<'_, L> {
+    /// The checkpoint of the committed state.
+    fn checkpoint(&self, state: &SolverState, p: &Problem<L>) -> Checkpoint {
+        let mut c = checkpoint::header(self.setup, "static");
+        c.put_words(
+            "counters",
+            vec![
+                state.increment as f64,
+                self.iterations as f64,
+                self.cutbacks as f64,
+                self.segment as f64,
+                self.direction,
+                self.peak.0,
+                self.peak.1,
+            ],
+        );
+        let mut w = Vec::new();
+        state.write_words(&mut w);
+        c.put_words("state", w);
+        c.put_words("stepper", self.stepper_state.clone());
+        let mut w = Vec::new();
+        words::write_all(p.histories(), &mut w);
+        c.put_words("histories", w);
+        let mut w = Vec::new();
+        self.fields.write_words(&mut w);
+        c.put_words("fields", w);
+        c
+    }
+
+    /// Restores the observer's part of a checkpoint.
+    fn restore(&mut self, c: &Checkpoint) -> Result<(), CheckpointError> {
+        self.iterations = c.count("counters", 1)?;
+        self.cutbacks = c.count("counters", 2)?;
+        self.segment = c.count("counters", 3)?;
+        let w = c.words_n("counters", 7)?;
+        (self.direction, self.peak) = (w[4], (w[5], w[6]));
+        self.stepper_state = c.words("stepper")?.to_vec();
+        self.fields
+            .read_words(c.words("fields")?)
+            .map_err(|reason| section_err(c, "fields", reason))
+    }
+}
+
+fn section_err(c: &Checkpoint, section: &str, reason: String) -> CheckpointError {
+    CheckpointError::Section {
+        path: c.path().to_path_buf(),
+        section: section.into(),
+        reason,
+    }
+}
+
 impl<L: FacetLaw> Observer<Problem<L>> for RunObserver<'_, L> {
-    fn on_attempt_failed(&mut self, f: &AttemptFailure, _s: &SolverState, _p: &Problem<L>) {
+    fn on_attempt_failed(&mut self, f: &AttemptFailure, _s: &SolverState, p: &Problem<L>) {
         self.hooks.message(&format!(
             "increment {}: attempt failed (cut {}, variant {}, step {:.3e}): {}",
             f.increment, f.cut, f.variant, f.size, f.error
         ));
+        if let SolveError::NonFinite { what, .. } = &f.error
+            && self.non_finite.is_none()
+        {
+            let nf = NonFinite {
+                what: what.to_string(),
+                phase: guard::static_phase(what).into(),
+                increment: f.increment,
+                explicit: false,
+                node: None,
+                facet: None,
+                facet_tet: None,
+                facet_nodes: None,
+                facet_quantity: None,
+            };
+            // The failed evaluation read the scratch displacements and the committed histories.
+            self.non_finite = Some(guard::locate(
+                &p.sys.model,
+                p.full_displacements(),
+                p.histories(),
+                nf,
+            ));
+        }
     }
 
-    fn on_increment(&mut self, r: &IncrementRecord, _s: &SolverState, p: &Problem<L>) {
+    fn on_increment(&mut self, r: &IncrementRecord, state: &SolverState, p: &Problem<L>) {
         if self.error.is_some() {
             return;
         }
@@ -147,6 +233,9 @@ impl<L: FacetLaw> Observer<Problem<L>> for RunObserver<'_, L> {
         if r.load > self.peak.0 {
             self.peak = (r.load, r.control);
         }
+        self.iterations += r.iterations;
+        self.cutbacks += r.cutbacks;
+        self.stepper_state.clone_from(&r.stepper_state);
         let mut v = measure_values(self.setup, r.increment, r.lambda, r.load, r.control, u, f);
         v.extend([
             r.iterations as f64,
@@ -158,11 +247,23 @@ impl<L: FacetLaw> Observer<Problem<L>> for RunObserver<'_, L> {
             self.outputs
                 .snapshot(r.increment, r.lambda, &model.tess, u, &self.fields, false)
         });
+        // The row goes first: a checkpoint never holds more rows than the file.
+        let res = res.and_then(|_| {
+            if self.cadence.due(r.increment) {
+                self.checkpoint(state, p).write(self.outputs.dir())
+            } else {
+                Ok(())
+            }
+        });
         if let Err(e) = res {
             self.error = Some(e);
         }
         self.hooks
             .increment(r.increment, r.lambda, r.control, r.load);
+    }
+
+    fn stop_requested(&self) -> bool {
+        self.non_finite.is_some() || self.error.is_some() || self.hooks.stop_requested()
     }
 }
 
@@ -172,6 +273,32 @@ pub fn run<L: FacetLaw + 'static>(
     law: L,
     out: &Path,
     hooks: &mut dyn Hooks,
+) -> Result<Summary, RunError> {
+    run_from(setup, law, out, hooks, None)
+}
+
+/// Why a segment of the loading is over at the committed state, by the driver's own criteria
+/// (target passed in the segment's direction, load drop after the peak).
+fn ended(state: &SolverState, goal: f64, direction: f64, load_drop: Option<f64>) -> Option<StopReason> {
+    if state.increment > 0 && (state.measures.control - goal) * direction >= 0.0 {
+        return Some(StopReason::TargetReached);
+    }
+    if let Some(f) = load_drop {
+        let (load, peak) = (state.measures.load, state.peak_load);
+        if peak > 0.0 && load < peak && load <= f * peak {
+            return Some(StopReason::LoadDropped { load, peak });
+        }
+    }
+    None
+}
+
+/// Runs the setup with law `law` statically, from the start or from the checkpoint `resume`.
+pub fn run_from<L: FacetLaw + 'static>(
+    setup: &Setup,
+    law: L,
+    out: &Path,
+    hooks: &mut dyn Hooks,
+    resume: Option<&Checkpoint>,
 ) -> Result<Summary, RunError> {
     let s = &setup.scene.solver;
     let Begun {
@@ -184,6 +311,7 @@ pub fn run<L: FacetLaw + 'static>(
         law,
         out,
         &["iterations", "residual", "switched", "dissipated"],
+        resume,
     )?;
     let fail = |summary: &mut Summary, outputs: &mut Outputs, reason: String| {
         fail_early(setup, summary, outputs, t_start, reason)
@@ -207,6 +335,7 @@ pub fn run<L: FacetLaw + 'static>(
         fail(&mut summary, &mut outputs, e.to_string())?;
         return Ok(summary);
     }
+    // A resumed run computes the elastic estimate too: the first step size derives from it.
     let prepared = SolverState::initial(&mut p).and_then(|st| {
         let rate = elastic_control_rate(&mut p, &st.u)?;
         Ok((st, rate))
@@ -242,10 +371,59 @@ pub fn run<L: FacetLaw + 'static>(
         hooks,
         error: None,
         peak: (f64::NEG_INFINITY, 0.0),
+        iterations: 0,
+        cutbacks: 0,
+        segment: 0,
+        direction: if target >= state.measures.control {
+            1.0
+        } else {
+            -1.0
+        },
+        stepper_state: Vec::new(),
+        cadence: Cadence::new(&setup.scene.output),
+        non_finite: None,
         _law: std::marker::PhantomData,
+    };
+    let (done_iterations, done_cutbacks) = match resume {
+        Some(c) => {
+            obs.restore(c)?;
+            state
+                .read_words(c.words("state")?)
+                .map_err(|r| section_err(c, "state", r))?;
+            let mut h = p.new_snapshot();
+            words::read_all(c.words("histories")?, &mut h)
+                .map_err(|r| section_err(c, "histories", r))?;
+            p.restore(&h);
+            // The problem's last evaluation at the committed state, as after a converged
+            // increment (the residual itself is the restored one).
+            let mut r = vec![0.0; state.u.len()];
+            p.residual_into(&state.u, state.lambda, &mut r)
+                .map_err(|e| section_err(c, "state", e.to_string()))?;
+            (obs.iterations, obs.cutbacks)
+        }
+        None => (0, 0),
     };
     obs.hooks.started(s.stepper.name(), target);
     let mut reports: Vec<RunReport> = Vec::new();
+    let mut stop = StopReason::TargetReached;
+    let resumed_segment = resume.map(|_| obs.segment);
+    // The stepper's state: restored from the checkpoint, or the fresh stepper's.
+    fn sync_stepper<P: StaticProblem, S: Stepper<P>>(
+        stepper: &mut S,
+        obs_state: &mut Vec<f64>,
+        resume: Option<&Checkpoint>,
+    ) -> Result<(), RunError> {
+        match resume {
+            Some(c) => stepper
+                .restore_state_words(obs_state)
+                .map_err(|e| section_err(c, "stepper", e.to_string()).into()),
+            None => {
+                obs_state.clear();
+                stepper.state_words(obs_state);
+                Ok(())
+            }
+        }
+    }
     match s.stepper {
         StepperName::ArcLength => {
             let mut stepper = ArcLength::new(ArcLengthOptions {
@@ -262,11 +440,20 @@ pub fn run<L: FacetLaw + 'static>(
                 },
                 ..Default::default()
             });
-            let driver = Driver::new(DriverOptions {
-                termination: termination(target),
-                ..Default::default()
-            });
-            reports.push(driver.run(&mut p, &mut stepper, &mut state, &mut [&mut obs]));
+            sync_stepper::<Problem<L>, _>(&mut stepper, &mut obs.stepper_state, resume)?;
+            match ended(&state, target, obs.direction, s.load_drop).filter(|_| resume.is_some())
+            {
+                Some(r) => stop = r,
+                None => {
+                    let driver = Driver::new(DriverOptions {
+                        termination: termination(target),
+                        ..Default::default()
+                    });
+                    let rep = driver.run(&mut p, &mut stepper, &mut state, &mut [&mut obs]);
+                    stop = rep.stop.clone();
+                    reports.push(rep);
+                }
+            }
         }
         StepperName::Displacement | StepperName::Explicit => {
             let mut stepper = DisplacementControl::new(DisplacementControlOptions {
@@ -277,22 +464,42 @@ pub fn run<L: FacetLaw + 'static>(
                 path_switch: path_switch(s),
                 ..Default::default()
             });
+            sync_stepper::<Problem<L>, _>(&mut stepper, &mut obs.stepper_state, resume)?;
             let mut goals = vec![target];
             goals.extend(&setup.tables.loading.cycles);
-            for (k, &goal) in goals.iter().enumerate() {
-                if k > 0 {
-                    // Reverse when the goal lies behind the current control.
-                    let ahead = (goal - state.measures.control) * rate * state.size.signum();
-                    if ahead < 0.0 {
-                        state.size = -state.size;
+            let first = resumed_segment.unwrap_or(0);
+            for (k, &goal) in goals.iter().enumerate().skip(first) {
+                if resumed_segment == Some(k) {
+                    // Resumed inside this segment: its direction and step sign are restored.
+                    match ended(&state, goal, obs.direction, s.load_drop) {
+                        Some(StopReason::TargetReached) => continue,
+                        Some(r) => {
+                            stop = r;
+                            break;
+                        }
+                        None => {}
                     }
+                } else {
+                    if k > 0 {
+                        // Reverse when the goal lies behind the current control.
+                        let ahead = (goal - state.measures.control) * rate * state.size.signum();
+                        if ahead < 0.0 {
+                            state.size = -state.size;
+                        }
+                    }
+                    obs.segment = k;
+                    obs.direction = if goal >= state.measures.control {
+                        1.0
+                    } else {
+                        -1.0
+                    };
                 }
                 let driver = Driver::new(DriverOptions {
                     termination: termination(goal),
                     ..Default::default()
                 });
                 let rep = driver.run(&mut p, &mut stepper, &mut state, &mut [&mut obs]);
-                let stop = rep.stop.clone();
+                stop = rep.stop.clone();
                 reports.push(rep);
                 if !matches!(stop, StopReason::TargetReached) {
                     break;
@@ -300,18 +507,22 @@ pub fn run<L: FacetLaw + 'static>(
             }
         }
     }
+    let interrupted_state = matches!(stop, StopReason::Interrupted)
+        .then(|| obs.checkpoint(&state, &p));
     let RunObserver {
         outputs: mut out_files,
         fields,
         error,
         peak,
+        non_finite,
         ..
     } = obs;
     if let Some(e) = error {
         return Err(e);
     }
+    summary.iterations = done_iterations;
+    summary.cutbacks = done_cutbacks;
     for r in &reports {
-        summary.increments += r.increments;
         summary.iterations += r.iterations;
         summary.cutbacks += r.cutbacks;
         let w = &mut summary.wall_seconds;
@@ -321,12 +532,12 @@ pub fn run<L: FacetLaw + 'static>(
         w.solve += r.times.solve;
         w.commit += r.times.commit;
     }
-    let last = reports.last().expect("at least one segment ran");
+    summary.increments = state.increment;
     summary.peak_load = peak.0.max(0.0);
     summary.peak_control = peak.1;
-    summary.final_control = last.last.control;
+    summary.final_control = state.measures.control;
     summary.dissipated = fields.total_dissipated();
-    let (status, reason) = match &last.stop {
+    let (status, reason) = match &stop {
         StopReason::TargetReached => (Status::Completed, None),
         StopReason::LoadDropped { load, peak } => (
             Status::Stopped,
@@ -342,7 +553,23 @@ pub fn run<L: FacetLaw + 'static>(
             )),
         ),
         StopReason::Failed(e) => (Status::Failed, Some(e.to_string())),
+        StopReason::Interrupted => match &non_finite {
+            Some(nf) => (Status::Failed, Some(nf.to_string())),
+            None => (
+                Status::Interrupted,
+                Some(format!(
+                    "interrupted at increment {} (a checkpoint holds it: resume with --resume)",
+                    state.increment
+                )),
+            ),
+        },
     };
+    if status == Status::Interrupted
+        && let Some(c) = &interrupted_state
+    {
+        c.write(out)?;
+    }
+    summary.non_finite = non_finite;
     // The last converged state always closes the series (also when the last increment was not
     // due): the committed unknowns, not the scratch of the last (possibly failed) attempt.
     if state.increment > 0 {

@@ -374,6 +374,14 @@ pub struct OutputTable {
     /// Explicit: one `response.csv` row every N steps (default: about 400 rows per run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub explicit_every: Option<usize>,
+    /// A checkpoint every N converged increments (explicit: output rows); 0 = none by count
+    /// (default `run::checkpoint::DEFAULT_EVERY`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint_every: Option<usize>,
+    /// A checkpoint at least every this many wall seconds (default
+    /// `run::checkpoint::DEFAULT_SECONDS`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint_seconds: Option<f64>,
 }
 
 fn default_vtu_every() -> usize {
@@ -390,6 +398,8 @@ impl Default for OutputTable {
             vtu_ascii: false,
             plot: true,
             explicit_every: None,
+            checkpoint_every: None,
+            checkpoint_seconds: None,
         }
     }
 }
@@ -546,7 +556,8 @@ impl SolverTable {
 
 impl OutputTable {
     pub fn check(&self) -> Result<(), KeyProblem> {
-        count("output", "explicit_every", self.explicit_every)
+        count("output", "explicit_every", self.explicit_every)?;
+        positive("output", "checkpoint_seconds", self.checkpoint_seconds)
     }
 }
 

@@ -663,6 +663,50 @@ impl<P: StaticProblem> Stepper<P> for ArcLength {
     fn min_size(&self) -> f64 {
         self.reference() * self.options.min_ratio
     }
+
+    /// Nine words: $\Delta l_0$, the mode (0 all-DOF, 1 dissipation, 2 local), $\Delta\tau_0$, the
+    /// switch size (flag, value), the last $\Delta D$ (flag, value), the all-DOF $\Delta l$ and the last
+    /// $\Delta\tau$ (the value of the scalar constraint is per iteration and not kept).
+    fn state_words(&self, out: &mut Vec<f64>) {
+        let opt = |x: Option<f64>| [x.is_some() as u8 as f64, x.unwrap_or(0.0)];
+        out.push(self.dl0);
+        out.push(match self.mode {
+            Mode::Displacement => 0.0,
+            Mode::Dissipation => 1.0,
+            Mode::Local => 2.0,
+        });
+        out.push(self.tau0);
+        out.extend(opt(self.switch_size));
+        out.extend(opt(self.last_dissipated));
+        out.extend([self.dl_disp, self.tau_last]);
+    }
+
+    fn restore_state_words(&mut self, w: &[f64]) -> Result<(), SolveError> {
+        let bad = |reason: String| SolveError::Problem {
+            reason: format!("arc-length state: {reason}"),
+        };
+        if w.len() != 9 {
+            return Err(bad(format!("{} words, expected 9", w.len())));
+        }
+        let opt = |flag: f64, x: f64| match flag {
+            0.0 => Ok(None),
+            1.0 => Ok(Some(x)),
+            f => Err(bad(format!("option flag {f} is neither 0 nor 1"))),
+        };
+        self.dl0 = w[0];
+        self.mode = match w[1] {
+            0.0 => Mode::Displacement,
+            1.0 => Mode::Dissipation,
+            2.0 => Mode::Local,
+            m => return Err(bad(format!("mode {m} is not 0, 1 or 2"))),
+        };
+        self.tau0 = w[2];
+        self.switch_size = opt(w[3], w[4])?;
+        self.last_dissipated = opt(w[5], w[6])?;
+        self.dl_disp = w[7];
+        self.tau_last = w[8];
+        Ok(())
+    }
 }
 
 impl ArcLength {

@@ -14,7 +14,12 @@
 //! direction from the starting value), a load drop to a fraction of the peak load after the peak,
 //! or the increment cap. The run returns a [`RunReport`] in every case; a failure is a
 //! [`StopReason::Failed`] that says at which increment and why, and the observers have seen every
-//! converged increment before it.
+//! converged increment before it. An observer may ask the run to stop
+//! ([`Observer::stop_requested`], asked before every increment and after every failed attempt):
+//! the run then ends with [`StopReason::Interrupted`] at the last converged increment.
+//!
+//! Every [`IncrementRecord`] carries the stepper's own state after the increment
+//! ([`Stepper::state_words`]), so an observer can checkpoint the run exactly.
 
 use super::SolveError;
 use super::convergence::IterationNorms;
@@ -93,6 +98,24 @@ pub trait Stepper<P: StaticProblem> {
     fn exhausted(&self, _state: &SolverState, _last_size: f64, last: SolveError) -> SolveError {
         last
     }
+
+    /// The stepper's own state carried from one increment to the next (step-size references,
+    /// constraint mode), appended to `out` as `f64` words, for checkpoints. Together with the
+    /// [`SolverState`] and the problem's snapshot it determines every later increment. Default:
+    /// none.
+    fn state_words(&self, _out: &mut Vec<f64>) {}
+
+    /// Restores what [`Stepper::state_words`] wrote (after [`Stepper::prepare`] would have run on
+    /// a fresh stepper). Errors name what does not fit.
+    fn restore_state_words(&mut self, w: &[f64]) -> Result<(), SolveError> {
+        if w.is_empty() {
+            Ok(())
+        } else {
+            Err(SolveError::Problem {
+                reason: format!("{} stepper state words for a stepper that keeps none", w.len()),
+            })
+        }
+    }
 }
 
 /// When to stop a run.
@@ -152,6 +175,9 @@ pub enum StopReason {
     MaxIncrements,
     /// The run failed; every converged increment before was reported.
     Failed(SolveError),
+    /// An observer asked the run to stop ([`Observer::stop_requested`]: a signal, a non-finite
+    /// value found by a guard); the state is the last converged increment.
+    Interrupted,
 }
 
 /// Summary of a run.
@@ -299,7 +325,11 @@ impl Driver {
         }
         let mut snap = p.new_snapshot();
         let mut saved = state.clone();
+        let stop = |obs: &mut [&mut dyn Observer<P>]| obs.iter().any(|o| o.stop_requested());
         while state.increment < term.max_increments {
+            if stop(observers) {
+                return finish(rep, StopReason::Interrupted, state);
+            }
             p.save(&mut snap);
             saved.copy_from(state);
             let t0 = rep.times;
@@ -337,6 +367,11 @@ impl Driver {
                                 rep.total_iterations += total_it;
                                 return finish(rep, StopReason::Failed(e), state);
                             }
+                            if stop(observers) {
+                                rep.total_iterations += total_it;
+                                rep.cutbacks += cuts;
+                                return finish(rep, StopReason::Interrupted, state);
+                            }
                             last_err = Some(e);
                         }
                     }
@@ -353,6 +388,8 @@ impl Driver {
             };
             total_it += report.iterations;
             state.size = stepper.next_size(size, report.iterations);
+            let mut stepper_state = Vec::new();
+            stepper.state_words(&mut stepper_state);
             state.peak_load = state.peak_load.max(report.measures.load);
             rep.increments += 1;
             rep.iterations += report.iterations;
@@ -377,6 +414,7 @@ impl Driver {
                 sign: report.sign,
                 dissipated: report.dissipated,
                 times: rep.times.since(&t0),
+                stepper_state,
             };
             for o in observers.iter_mut() {
                 o.on_increment(&record, state, p);

@@ -319,6 +319,23 @@ impl<P: StaticProblem> Stepper<P> for DisplacementControl {
         self.d0 * self.options.min_ratio
     }
 
+    /// One word: the reference $|\Delta\lambda_0|$ of the step-size clamps.
+    fn state_words(&self, out: &mut Vec<f64>) {
+        out.push(self.d0);
+    }
+
+    fn restore_state_words(&mut self, w: &[f64]) -> Result<(), SolveError> {
+        match w {
+            [d0] => {
+                self.d0 = *d0;
+                Ok(())
+            }
+            _ => Err(SolveError::Problem {
+                reason: format!("displacement-control state: {} words, expected 1", w.len()),
+            }),
+        }
+    }
+
     fn exhausted(&self, st: &SolverState, last_size: f64, last: SolveError) -> SolveError {
         SolveError::NoEquilibrium {
             increment: st.increment + 1,

@@ -98,6 +98,8 @@ pub struct IncrementRecord {
     pub times: PhaseTimes,
     /// Energy dissipated in the increment, when the stepper computes it (dissipation constraint).
     pub dissipated: Option<f64>,
+    /// The stepper's own state after the increment ([`super::Stepper::state_words`]).
+    pub stepper_state: Vec<f64>,
 }
 
 /// A failed attempt at an increment (followed by a retry or a cut-back).
@@ -125,6 +127,11 @@ pub trait Observer<P: ?Sized> {
     }
     /// After every converged and committed increment.
     fn on_increment(&mut self, record: &IncrementRecord, state: &SolverState, problem: &P);
+    /// Whether the run should stop (asked before every increment and after every failed
+    /// attempt); the run then ends with `StopReason::Interrupted`.
+    fn stop_requested(&self) -> bool {
+        false
+    }
 }
 
 /// Keeps every record and failure in memory.

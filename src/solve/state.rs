@@ -68,6 +68,58 @@ impl SolverState {
         check_finite("committed residual", &self.residual)
     }
 
+    /// The state as `f64` words (for checkpoints): eight scalars (λ, step size, increment count,
+    /// last Δλ, load, control, peak load, reaction norm), then $u$, the residual and the last
+    /// $\Delta u$. Every value comes back bit for bit through [`SolverState::read_words`].
+    pub fn write_words(&self, out: &mut Vec<f64>) {
+        out.extend([
+            self.lambda,
+            self.size,
+            self.increment as f64,
+            self.last_dlambda,
+            self.measures.load,
+            self.measures.control,
+            self.peak_load,
+            self.reaction_norm,
+        ]);
+        out.extend_from_slice(&self.u);
+        out.extend_from_slice(&self.residual);
+        out.extend_from_slice(&self.last_du);
+    }
+
+    /// Overwrites the state from [`SolverState::write_words`]'s words, for the same number of
+    /// unknowns as `self` has. `Err` names what does not fit.
+    pub fn read_words(&mut self, w: &[f64]) -> Result<(), String> {
+        let n = self.u.len();
+        if w.len() != 8 + 3 * n {
+            return Err(format!(
+                "{} words for a state of {n} unknowns ({} expected)",
+                w.len(),
+                8 + 3 * n
+            ));
+        }
+        let inc = w[2];
+        if !(inc >= 0.0 && inc.fract() == 0.0 && inc < 9e15) {
+            return Err(format!("increment count {inc} is not a count"));
+        }
+        self.lambda = w[0];
+        self.size = w[1];
+        self.increment = inc as usize;
+        self.last_dlambda = w[3];
+        self.measures = Measures {
+            load: w[4],
+            control: w[5],
+        };
+        self.peak_load = w[6];
+        self.reaction_norm = w[7];
+        let (u, rest) = w[8..].split_at(n);
+        let (r, du) = rest.split_at(n);
+        self.u.copy_from_slice(u);
+        self.residual.copy_from_slice(r);
+        self.last_du.copy_from_slice(du);
+        Ok(())
+    }
+
     /// Copies `other` into `self` reusing the allocations.
     pub fn copy_from(&mut self, other: &Self) {
         self.clone_from(other);

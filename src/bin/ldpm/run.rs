@@ -3,30 +3,44 @@
 //! (`ldpm::scene::build::Setup`) and `ldpm::run::run`. With no scene it runs the built-in
 //! `three_point_bending_small` into `./ldpm-out`.
 //!
+//! `--resume DIR` continues the run in DIR from its checkpoint (`DIR/checkpoint.bin`): with no
+//! scene argument it runs the scene stored in the checkpoint (overrides included); with one, that
+//! scene (and `--set`) must be the one the run was started with (same scene hash; only
+//! `output.checkpoint_every` / `output.checkpoint_seconds` may differ), otherwise the resume is
+//! refused (exit 2). `response.csv` then ends byte-identical to an uninterrupted run's.
+//!
+//! SIGINT / SIGTERM: the run finishes the increment (explicit: the step) it is in, writes its
+//! outputs, a checkpoint and `summary.json` with status `interrupted`, and exits with 130
+//! (SIGINT) or 143 (SIGTERM); a second signal ends the process at once with the same code.
+//!
 //! Exit codes: 0 when the run completed or stopped by a criterion of the scene (summary status
 //! `completed` / `stopped`), 1 when the solver failed (status `failed`: the outputs up to the last
-//! converged increment are kept), 2 for bad input (nothing is written then).
+//! converged increment are kept), 2 for bad input (nothing is written then; for `--resume`: no
+//! checkpoint, a damaged one, or a changed scene), 130 / 143 when interrupted by SIGINT / SIGTERM.
 
 use crate::progress::Progress;
 use anyhow::Context;
-use ldpm::run::{Hooks, RunError, Status};
+use ldpm::run::{Checkpoint, Hooks, RunError, Status};
 use ldpm::scene::Scene;
 use ldpm::scene::build::Setup;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 #[derive(clap::Args)]
 pub struct Args {
     /// Scene file, or the name of a built-in scene (see `ldpm scenes`); default:
     /// three_point_bending_small.
     pub scene: Option<String>,
-    /// Output directory (created if missing).
-    #[arg(long, default_value = "ldpm-out")]
-    pub out: PathBuf,
+    /// Output directory (created if missing; default ldpm-out, or the --resume directory).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Override a scene key, e.g. `--set solver.jacobian=colored_ad` (repeatable; validated like
     /// the file).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Continue an interrupted run from the last checkpoint in DIR.
+    /// Continue an interrupted run from the last checkpoint in DIR (its scene, unless SCENE is
+    /// given: then it must be the same scene).
     #[arg(long, value_name = "DIR")]
     pub resume: Option<PathBuf>,
     /// No progress output (errors only).
@@ -53,9 +67,12 @@ pub fn load_scene(arg: Option<&str>, set: &[String]) -> anyhow::Result<(Scene, S
     }
 }
 
-struct Reporter(Progress);
+struct Reporter(Progress, Arc<AtomicUsize>);
 
 impl Hooks for Reporter {
+    fn stop_requested(&self) -> bool {
+        self.1.load(Ordering::Relaxed) != 0
+    }
     fn started(&mut self, what: &str, _target: f64) {
         self.0.message(&format!("running: {what}"));
     }
@@ -67,17 +84,60 @@ impl Hooks for Reporter {
     }
 }
 
-pub fn run(a: Args) -> anyhow::Result<()> {
-    if a.resume.is_some() {
-        return Err(crate::InputError(
-            "--resume: this run writes no checkpoints to resume from".into(),
-        )
-        .into());
+/// SIGINT and SIGTERM set `which` to their number; a second one exits at once (128 + number).
+fn watch_signals() -> anyhow::Result<Arc<AtomicUsize>> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let which = Arc::new(AtomicUsize::new(0));
+    let seen = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, Arc::clone(&seen))?;
+        signal_hook::flag::register(sig, Arc::clone(&seen))?;
+        signal_hook::flag::register_usize(sig, Arc::clone(&which), sig as usize)?;
     }
-    let (scene, source) = load_scene(a.scene.as_deref(), &a.set)?;
+    Ok(which)
+}
+
+fn input(e: impl std::fmt::Display) -> anyhow::Error {
+    crate::InputError(e.to_string()).into()
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let resume = match &a.resume {
+        Some(dir) => {
+            if let Some(o) = &a.out
+                && o != dir
+            {
+                return Err(input(format!(
+                    "--out {} with --resume {}: a resumed run writes into the directory it \
+                     resumes (leave out --out)",
+                    o.display(),
+                    dir.display()
+                )));
+            }
+            Some((dir.clone(), Checkpoint::read(dir).map_err(input)?))
+        }
+        None => None,
+    };
+    let out = match (&resume, &a.out) {
+        (Some((dir, _)), _) => dir.clone(),
+        (None, Some(o)) => o.clone(),
+        (None, None) => PathBuf::from("ldpm-out"),
+    };
+    let (scene, source) = match (&resume, a.scene.as_deref()) {
+        (Some((_, c)), None) => {
+            let (_, text, source, _) = c.scene().map_err(input)?;
+            let path = c.path().display().to_string();
+            (Scene::parse_with(text, &path, &a.set)?, source.to_string())
+        }
+        (_, name) => load_scene(name, &a.set)?,
+    };
+    if let Some((_, c)) = &resume {
+        c.check_scene(&scene).map_err(input)?;
+    }
     let target = scene.run_tables().ok().map(|t| t.loading.target);
     let setup = Setup::new(scene, &source)?;
-    let mut reporter = Reporter(Progress::new(a.quiet, target, &source));
+    let which = watch_signals()?;
+    let mut reporter = Reporter(Progress::new(a.quiet, target, &source), Arc::clone(&which));
     reporter.0.message(&format!(
         "{} nodes, {} tets, {} facets, {} unknowns; law {} ({}); stepper {}",
         setup.mesh.nodes,
@@ -88,27 +148,28 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         setup.law.effects(),
         setup.scene.solver.stepper.name()
     ));
-    let summary = match ldpm::run::run(&setup, &a.out, &mut reporter) {
+    let result = match &resume {
+        Some((dir, c)) => ldpm::run::resume(&setup, dir, c, &mut reporter),
+        None => ldpm::run::run(&setup, &out, &mut reporter),
+    };
+    let summary = match result {
         Ok(s) => s,
         Err(RunError::Scene(e)) => return Err(e.into()),
-        Err(RunError::Model(m)) => return Err(crate::InputError(format!("{source}: {m}")).into()),
-        Err(e) => return Err(e).with_context(|| format!("writing {}", a.out.display())),
+        Err(RunError::Model(m)) => return Err(input(format!("{source}: {m}"))),
+        Err(RunError::Checkpoint(e)) => return Err(input(e)),
+        Err(e) => return Err(e).with_context(|| format!("writing {}", out.display())),
     };
     let line = format!(
         "{}: {} increments, {} iterations, {} cut-backs; peak load {:.4e} N at control {:.4e} mm; \
          {:.2} s; outputs in {}",
-        match summary.status {
-            Status::Completed => "completed",
-            Status::Stopped => "stopped",
-            Status::Failed => "failed",
-        },
+        summary.status.name(),
         summary.increments,
         summary.iterations,
         summary.cutbacks,
         summary.peak_load,
         summary.peak_control,
         summary.wall_seconds.total,
-        a.out.display()
+        out.display()
     );
     reporter.0.finish(&line);
     if a.quiet && summary.status != Status::Completed {
@@ -118,12 +179,21 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         Status::Failed => Err(anyhow::anyhow!(
             "the run failed: {} (outputs up to the last converged increment are in {})",
             summary.reason.unwrap_or_default(),
-            a.out.display()
+            out.display()
         )),
         Status::Stopped => {
             eprintln!("stopped: {}", summary.reason.unwrap_or_default());
             Ok(())
         }
         Status::Completed => Ok(()),
+        Status::Interrupted => {
+            eprintln!(
+                "interrupted: {} (continue with `ldpm run --resume {}`)",
+                summary.reason.unwrap_or_default(),
+                out.display()
+            );
+            let sig = which.load(Ordering::Relaxed);
+            std::process::exit(if sig > 0 { 128 + sig as i32 } else { 1 });
+        }
     }
 }
