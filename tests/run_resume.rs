@@ -134,10 +134,20 @@ fn interrupt_and_resume(scene: &str, set: &[&str], after: usize, tag: &str) {
     );
     let last_piece = |d: &Path| {
         let pvd = String::from_utf8(read(&d.join("facets.pvd"))).unwrap();
-        let file = pvd.rsplit("file=\"").next().unwrap().split('"').next().unwrap();
+        let file = pvd
+            .rsplit("file=\"")
+            .next()
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap();
         read(&d.join(file))
     };
-    assert_eq!(last_piece(&dir), last_piece(&full), "{scene}: last VTU piece");
+    assert_eq!(
+        last_piece(&dir),
+        last_piece(&full),
+        "{scene}: last VTU piece"
+    );
     for d in [full, dir] {
         let _ = std::fs::remove_dir_all(d);
     }
@@ -215,9 +225,16 @@ fn sigterm_ends_a_run_interrupted_and_resume_completes_it_identically() {
     let k = s["increments"].as_u64().unwrap() as usize;
     assert!(k >= 3, "{k} increments");
     let (_, rows) = read_response(&dir.join("response.csv")).unwrap();
-    assert_eq!(rows.len(), k, "every converged increment is in response.csv");
     assert_eq!(
-        Checkpoint::read(&dir).unwrap().count("counters", 0).unwrap(),
+        rows.len(),
+        k,
+        "every converged increment is in response.csv"
+    );
+    assert_eq!(
+        Checkpoint::read(&dir)
+            .unwrap()
+            .count("counters", 0)
+            .unwrap(),
         k
     );
 
@@ -341,13 +358,14 @@ fn resuming_with_a_changed_scene_is_refused() {
         let (code, err) = run_bin(&["run", scene, "--resume", d, "--set", set, "--quiet"], 1);
         assert_eq!(code, 2, "{scene} {set}: {err}");
         assert!(err.contains("scene differs"), "{err}");
-        assert_eq!(read(&dir.join("response.csv")), before, "nothing was touched");
+        assert_eq!(
+            read(&dir.join("response.csv")),
+            before,
+            "nothing was touched"
+        );
     }
     // Without a scene the stored one runs; an override of it is a change too.
-    let (code, err) = run_bin(
-        &["run", "--resume", d, "--set", "seed=8", "--quiet"],
-        1,
-    );
+    let (code, err) = run_bin(&["run", "--resume", d, "--set", "seed=8", "--quiet"], 1);
     assert_eq!(code, 2, "{err}");
     // The checkpoint cadence may change.
     let (code, err) = run_bin(

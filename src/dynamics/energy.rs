@@ -136,12 +136,20 @@ impl EnergyAccount {
     /// Reads [`EnergyAccount::write_words`]'s words back.
     pub fn read_words(w: &[f64]) -> Result<Self, String> {
         if w.len() != Self::WORDS {
-            return Err(format!("energy account: {} words, expected {}", w.len(), Self::WORDS));
+            return Err(format!(
+                "energy account: {} words, expected {}",
+                w.len(),
+                Self::WORDS
+            ));
         }
         let started = match w[8] {
             0.0 => false,
             1.0 => true,
-            x => return Err(format!("energy account: started flag {x} is neither 0 nor 1")),
+            x => {
+                return Err(format!(
+                    "energy account: started flag {x} is neither 0 nor 1"
+                ));
+            }
         };
         Ok(Self {
             e: Energies {

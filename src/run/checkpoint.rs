@@ -410,7 +410,10 @@ mod tests {
         for i in [0, 9, 20, b.len() - 9, b.len() - 1] {
             let mut d = b.clone();
             d[i] ^= 4;
-            assert!(Checkpoint::from_bytes(&d, Path::new("x")).is_err(), "byte {i}");
+            assert!(
+                Checkpoint::from_bytes(&d, Path::new("x")).is_err(),
+                "byte {i}"
+            );
         }
         // a truncated file is refused
         assert!(Checkpoint::from_bytes(&b[..b.len() - 3], Path::new("x")).is_err());

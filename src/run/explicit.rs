@@ -200,7 +200,8 @@ pub fn run_from<L: FacetLaw + 'static>(
             crate::dynamics::run(cd, &left, every, &mut obs)
         }
     };
-    let interrupted = matches!(&result, Ok(r) if r.stop == crate::dynamics::StopReason::Interrupted);
+    let interrupted =
+        matches!(&result, Ok(r) if r.stop == crate::dynamics::StopReason::Interrupted);
     if interrupted {
         let c = obs.checkpoint(cd);
         if let Err(e) = c.write(obs.outputs.dir()) {
@@ -239,10 +240,8 @@ pub fn run_from<L: FacetLaw + 'static>(
                 }
                 stop => {
                     summary.status = Status::Stopped;
-                    summary.reason = Some(format!(
-                        "{stop:?} before the target ({} steps)",
-                        cd.steps()
-                    ));
+                    summary.reason =
+                        Some(format!("{stop:?} before the target ({} steps)", cd.steps()));
                 }
             }
         }
@@ -302,10 +301,7 @@ impl ExplicitObserver<'_> {
     /// The checkpoint of the solver's current state.
     fn checkpoint<L: FacetLaw>(&mut self, cd: &CentralDifference<'_, L>) -> Checkpoint {
         let mut c = checkpoint::header(self.setup, "explicit");
-        c.put_words(
-            "counters",
-            vec![self.row as f64, self.peak.0, self.peak.1],
-        );
+        c.put_words("counters", vec![self.row as f64, self.peak.0, self.peak.1]);
         self.words.clear();
         cd.state_words(&mut self.words);
         c.put_words("explicit", self.words.clone());

@@ -273,6 +273,7 @@ pub(crate) fn begin<L: FacetLaw>(
     resume: Option<&Checkpoint>,
 ) -> Result<Begun<L>, RunError> {
     let start = std::time::Instant::now();
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
     let model = crate::model::Model::new(setup.tess.clone(), law)
         .map_err(|e| RunError::Model(e.to_string()))?;
     let mut summary = base_summary(setup, model.law.name());

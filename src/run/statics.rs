@@ -16,12 +16,12 @@ use super::fields::FacetFields;
 use super::guard::{self, NonFinite};
 use super::outputs::{Outputs, measure_values};
 use super::{Begun, Hooks, RunError, Status, Summary, begin, fail_early};
-use crate::material::words;
 use crate::assembly::System;
 use crate::jacobian::ForwardAd;
 use crate::jacobian::{AnyBackend, ColoredAd, ColoringOptions, ElementAd, ElementMode, FiniteDiff};
 use crate::linalg::{AnySolver, DenseLu, FaerLu, FaerLuOptions, LuKind, LuOrdering};
 use crate::material::FacetLaw;
+use crate::material::words;
 use crate::scene::build::Setup;
 use crate::scene::tables::{
     ColoringName, ElementModeName, JacobianName, LinearName, LuKindName, OrderingName,
@@ -279,7 +279,12 @@ pub fn run<L: FacetLaw + 'static>(
 
 /// Why a segment of the loading is over at the committed state, by the driver's own criteria
 /// (target passed in the segment's direction, load drop after the peak).
-fn ended(state: &SolverState, goal: f64, direction: f64, load_drop: Option<f64>) -> Option<StopReason> {
+fn ended(
+    state: &SolverState,
+    goal: f64,
+    direction: f64,
+    load_drop: Option<f64>,
+) -> Option<StopReason> {
     if state.increment > 0 && (state.measures.control - goal) * direction >= 0.0 {
         return Some(StopReason::TargetReached);
     }
@@ -441,8 +446,7 @@ pub fn run_from<L: FacetLaw + 'static>(
                 ..Default::default()
             });
             sync_stepper::<Problem<L>, _>(&mut stepper, &mut obs.stepper_state, resume)?;
-            match ended(&state, target, obs.direction, s.load_drop).filter(|_| resume.is_some())
-            {
+            match ended(&state, target, obs.direction, s.load_drop).filter(|_| resume.is_some()) {
                 Some(r) => stop = r,
                 None => {
                     let driver = Driver::new(DriverOptions {
@@ -507,8 +511,8 @@ pub fn run_from<L: FacetLaw + 'static>(
             }
         }
     }
-    let interrupted_state = matches!(stop, StopReason::Interrupted)
-        .then(|| obs.checkpoint(&state, &p));
+    let interrupted_state =
+        matches!(stop, StopReason::Interrupted).then(|| obs.checkpoint(&state, &p));
     let RunObserver {
         outputs: mut out_files,
         fields,

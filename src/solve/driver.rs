@@ -112,7 +112,10 @@ pub trait Stepper<P: StaticProblem> {
             Ok(())
         } else {
             Err(SolveError::Problem {
-                reason: format!("{} stepper state words for a stepper that keeps none", w.len()),
+                reason: format!(
+                    "{} stepper state words for a stepper that keeps none",
+                    w.len()
+                ),
             })
         }
     }
