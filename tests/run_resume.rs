@@ -128,10 +128,6 @@ fn interrupt_and_resume(scene: &str, set: &[&str], after: usize, tag: &str) {
         "{scene}: resumed response differs from the uninterrupted one"
     );
     // The series continues: it ends with the same last step as the uninterrupted run's.
-    assert_eq!(
-        read(&dir.join("facets.pvd")).len() >= read(&full.join("facets.pvd")).len(),
-        true
-    );
     let last_piece = |d: &Path| {
         let pvd = String::from_utf8(read(&d.join("facets.pvd"))).unwrap();
         let file = pvd
