@@ -121,8 +121,10 @@ pub fn static_phase(what: &str) -> &'static str {
     match what {
         "residual" | "committed residual" => "residual",
         "reference load" => "reference load",
-        "matrix value" => "tangent",
+        "Jacobian value" | "unknown" => "tangent",
+        "matrix value" => "factorization",
         "right-hand side" | "solution" => "linear solve",
+        "increment energy" => "dissipation constraint",
         _ => "solve",
     }
 }
