@@ -14,7 +14,12 @@
 //! direction from the starting value), a load drop to a fraction of the peak load after the peak,
 //! or the increment cap. The run returns a [`RunReport`] in every case; a failure is a
 //! [`StopReason::Failed`] that says at which increment and why, and the observers have seen every
-//! converged increment before it.
+//! converged increment before it. An observer may ask the run to stop
+//! ([`Observer::stop_requested`], asked before every increment and after every failed attempt):
+//! the run then ends with [`StopReason::Interrupted`] at the last converged increment.
+//!
+//! Every [`IncrementRecord`] carries the stepper's own state after the increment
+//! ([`Stepper::state_words`]), so an observer can checkpoint the run exactly.
 
 use super::SolveError;
 use super::convergence::IterationNorms;
@@ -93,6 +98,27 @@ pub trait Stepper<P: StaticProblem> {
     fn exhausted(&self, _state: &SolverState, _last_size: f64, last: SolveError) -> SolveError {
         last
     }
+
+    /// The stepper's own state carried from one increment to the next (step-size references,
+    /// constraint mode), appended to `out` as `f64` words, for checkpoints. Together with the
+    /// [`SolverState`] and the problem's snapshot it determines every later increment. Default:
+    /// none.
+    fn state_words(&self, _out: &mut Vec<f64>) {}
+
+    /// Restores what [`Stepper::state_words`] wrote (after [`Stepper::prepare`] would have run on
+    /// a fresh stepper). Errors name what does not fit.
+    fn restore_state_words(&mut self, w: &[f64]) -> Result<(), SolveError> {
+        if w.is_empty() {
+            Ok(())
+        } else {
+            Err(SolveError::Problem {
+                reason: format!(
+                    "{} stepper state words for a stepper that keeps none",
+                    w.len()
+                ),
+            })
+        }
+    }
 }
 
 /// When to stop a run.
@@ -152,6 +178,9 @@ pub enum StopReason {
     MaxIncrements,
     /// The run failed; every converged increment before was reported.
     Failed(SolveError),
+    /// An observer asked the run to stop ([`Observer::stop_requested`]: a signal, a non-finite
+    /// value found by a guard); the state is the last converged increment.
+    Interrupted,
 }
 
 /// Summary of a run.
@@ -193,6 +222,13 @@ impl RunReport {
     pub fn ok(&self) -> bool {
         self.error().is_none()
     }
+}
+
+/// Whether `control`, travelling in `direction` (±1), has reached `target`: it passed it, or lies
+/// within 1e-12 of it relative (the rounding of a control computed from a load factor that landed
+/// on the target exactly).
+pub fn target_passed(control: f64, target: f64, direction: f64) -> bool {
+    (control - target) * direction >= -1e-12 * target.abs()
 }
 
 /// Runs steppers.
@@ -284,10 +320,8 @@ impl Driver {
                 -1.0
             }
         });
-        // Reached when the control passes the target, or lies within 1e-12 of it relative (the
-        // rounding of a control computed from a load factor that landed on it exactly).
         let reached = |m: &Measures| match (term.target_control, direction) {
-            (Some(t), Some(d)) => (m.control - t) * d >= -1e-12 * t.abs(),
+            (Some(t), Some(d)) => target_passed(m.control, t, d),
             _ => false,
         };
         if state.increment > 0 && reached(&state.measures) {
@@ -301,7 +335,11 @@ impl Driver {
         }
         let mut snap = p.new_snapshot();
         let mut saved = state.clone();
+        let stop = |obs: &mut [&mut dyn Observer<P>]| obs.iter().any(|o| o.stop_requested());
         while state.increment < term.max_increments {
+            if stop(observers) {
+                return finish(rep, StopReason::Interrupted, state);
+            }
             p.save(&mut snap);
             saved.copy_from(state);
             let t0 = rep.times;
@@ -339,6 +377,11 @@ impl Driver {
                                 rep.total_iterations += total_it;
                                 return finish(rep, StopReason::Failed(e), state);
                             }
+                            if stop(observers) {
+                                rep.total_iterations += total_it;
+                                rep.cutbacks += cuts;
+                                return finish(rep, StopReason::Interrupted, state);
+                            }
                             last_err = Some(e);
                         }
                     }
@@ -355,6 +398,8 @@ impl Driver {
             };
             total_it += report.iterations;
             state.size = stepper.next_size(size, report.iterations);
+            let mut stepper_state = Vec::new();
+            stepper.state_words(&mut stepper_state);
             state.peak_load = state.peak_load.max(report.measures.load);
             rep.increments += 1;
             rep.iterations += report.iterations;
@@ -379,6 +424,7 @@ impl Driver {
                 sign: report.sign,
                 dissipated: report.dissipated,
                 times: rep.times.since(&t0),
+                stepper_state,
             };
             for o in observers.iter_mut() {
                 o.on_increment(&record, state, p);
