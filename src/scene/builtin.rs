@@ -85,7 +85,7 @@ pub const SCENES: &[(&str, &str, &str)] = &[
     ),
     (
         "elastic_cube",
-        "50 mm cube, elastic law (the `ldpm elastic` default; no loading)",
+        "50 mm cube, elastic law, sliding platens, one increment to ε = 1e-4 (the `ldpm elastic` default)",
         include_str!("../../examples/scenes/elastic_cube.toml"),
     ),
 ];
