@@ -415,5 +415,26 @@ fn one_and_two_threads_give_identical_outputs() {
             summary_without_times(&two),
             "{scene}: summary.json"
         );
+        // `[solver] threads = 2`: the residual / explicit facet loops and the factorization run
+        // on rayon's pool, and still give the serial result bit for bit.
+        let par = tmp(&format!("threads2-{scene}"));
+        let (code, err) = run_bin(
+            &[
+                "run",
+                scene,
+                "--out",
+                par.to_str().unwrap(),
+                "--quiet",
+                "--set",
+                "solver.threads=2",
+            ],
+            2,
+        );
+        assert_eq!(code, 0, "{scene}: {err}");
+        assert_eq!(
+            read(&one.join("response.csv")),
+            read(&par.join("response.csv")),
+            "{scene}: response.csv with solver.threads = 2"
+        );
     }
 }

@@ -110,6 +110,7 @@ pub fn run_from<L: FacetLaw + 'static>(
             velocity: (v_control / rate.abs()).copysign(lambda_target),
             ramp_steps: s.ramp_steps.unwrap_or(500),
         },
+        parallelism: super::parallelism(s),
         ..Default::default()
     };
     let cd = CentralDifference::new(&model, map, &opts);

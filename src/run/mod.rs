@@ -171,6 +171,18 @@ pub(crate) fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '
     }
 }
 
+/// The facet loops' parallelism for `[solver] threads`: rayon's current pool above one thread.
+/// The residual and the explicit passes give the serial result bit for bit on any number of
+/// threads ([`crate::model::tet`]), so `threads` changes the wall time only. The pool is the
+/// caller's: the CLI sizes rayon's global pool to `threads`.
+pub fn parallelism(s: &crate::scene::tables::SolverTable) -> crate::model::tet::Parallelism {
+    if s.threads.unwrap_or(1) > 1 {
+        crate::model::tet::Parallelism::Rayon
+    } else {
+        crate::model::tet::Parallelism::Serial
+    }
+}
+
 /// Peak resident set size (Linux), bytes.
 pub fn peak_rss_bytes() -> Option<u64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;

@@ -346,6 +346,7 @@ pub fn run_from<L: FacetLaw + 'static>(
         System::new(model, setup.dofs.clone()).map_err(|e| RunError::Model(e.to_string()))?;
     sys.set_load_reduced(&setup.load)
         .map_err(|e| RunError::Model(e.to_string()))?;
+    sys.set_parallelism(super::parallelism(s));
     let mut p = match LatticeProblem::new(sys, backend(s), linear_solver(s)) {
         Ok(p) => p,
         Err(e) => {

@@ -309,7 +309,8 @@ pub struct SolverTable {
     /// Variant of `faer_lu` (default auto).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lu: Option<LuKindName>,
-    /// Threads of the numeric factorization.
+    /// Threads of the numeric factorization and of the facet loops (residual, explicit passes;
+    /// their results do not depend on it). Default 1.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub threads: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -477,14 +478,13 @@ impl SolverTable {
             return Err((T, "safety".into(), format!("{s} must be in (0, 1]")));
         }
         let explicit = self.stepper == StepperName::Explicit;
-        let statics: [(&str, bool); 13] = [
+        let statics: [(&str, bool); 12] = [
             ("ordering", self.ordering.is_some()),
             ("lu", self.lu.is_some()),
             ("jacobian", self.jacobian.is_some()),
             ("element_mode", self.element_mode.is_some()),
             ("coloring", self.coloring.is_some()),
             ("linear", self.linear.is_some()),
-            ("threads", self.threads.is_some()),
             ("tangent", self.tangent.is_some()),
             ("tolerance", self.tolerance.is_some()),
             ("correction_tolerance", self.correction_tolerance.is_some()),

@@ -135,6 +135,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         c.check_scene(&scene).map_err(input)?;
     }
     let target = scene.run_tables().ok().map(|t| t.loading.target);
+    if let Some(n) = scene.solver.threads.filter(|&n| n > 1) {
+        // The facet loops run on rayon's global pool; results do not depend on its size. An
+        // error here only means the pool already exists.
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global();
+    }
     let setup = Setup::new(scene, &source)?;
     let which = watch_signals()?;
     let mut reporter = Reporter(Progress::new(a.quiet, target, &source), Arc::clone(&which));
