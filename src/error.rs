@@ -142,6 +142,21 @@ pub enum DynamicsError {
         time: f64,
         dof: DofName,
     },
+    /// The step exceeds the critical step of the current tangent (compressive hardening stiffer
+    /// than the step was chosen for); `facet` has the largest stiffening ratio `ratio`.
+    #[error(
+        "time step {dt:e} s above the critical step {limit:e} s of the current tangent at step \
+         {step} (t = {time:e} s): facet {facet} is {ratio:.3}× stiffer than elastic (raise \
+         `stiffening` or lower the step)"
+    )]
+    TangentStep {
+        step: usize,
+        time: f64,
+        dt: f64,
+        limit: f64,
+        facet: usize,
+        ratio: f64,
+    },
 }
 
 /// A DOF named for humans: node and component, or a platen master's component.

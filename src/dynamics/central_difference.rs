@@ -26,9 +26,13 @@
 //! swap (two preallocated buffers), so step $n+1$ sees the history of step $n$. Optionally one fused
 //! pass does both ([`UpdateScheme`]).
 //!
-//! **Time step**: [`TimeStep::Auto`] takes $f_s\cdot2/\omega_{bound}$ from
-//! [`frequency_bound`] (safety $f_s=0.8$); optional mass scaling
-//! brings the bound to a requested step and reports the added mass.
+//! **Time step**: [`TimeStep::Auto`] takes $f_s\cdot2/\sqrt{r\,\omega^2_{bound}}$ from
+//! [`frequency_bound`] (safety $f_s=0.8$, stiffening ratio $r\ge1$ of the tangent the run is expected
+//! to reach, default 1); optional mass scaling brings the bound to a requested step and reports the
+//! added mass. With [`ExplicitOptions::tangent_check`] $=N>0$ the bound of the current tangent
+//! ([`time_step`](super::time_step) module docs) is recomputed every $N$ steps and a step above its
+//! critical value stops the run with [`DynamicsError::TangentStep`]; the largest ratio met is
+//! reported ([`CentralDifference::max_tangent_ratio`]).
 //!
 //! Every buffer is allocated in [`CentralDifference::new`]; [`CentralDifference::step`] allocates
 //! nothing.
@@ -39,7 +43,9 @@ use super::forces::{
     update_histories,
 };
 use super::mass::{MassLumping, NodalMass, ReducedMass, reduced_dof_name};
-use super::time_step::{BoundMethod, FrequencyBound, frequency_bound, mass_scaling_factors};
+use super::time_step::{
+    BoundMethod, FrequencyBound, frequency_bound, mass_scaling_factors, tangent_ratios_into,
+};
 use crate::assembly::DofMap;
 use crate::error::{DynamicsError, ModelError};
 use crate::material::FacetLaw;
@@ -101,6 +107,17 @@ pub struct ExplicitOptions {
     pub parallelism: Parallelism,
     /// Separate force and history passes (default) or one fused pass.
     pub update: UpdateScheme,
+    /// Stiffening ratio $r\ge1$ of the tangent over the elastic moduli that the automatic step
+    /// covers: $\Delta t=f_s\cdot2/\sqrt{r\,\omega^2_{bound}}$ (compressive hardening; default 1).
+    #[serde(default = "one")]
+    pub stiffening: f64,
+    /// Check the step against the bound of the current tangent every this many steps (0: never).
+    #[serde(default)]
+    pub tangent_check: usize,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 impl Default for ExplicitOptions {
@@ -115,6 +132,8 @@ impl Default for ExplicitOptions {
             control: VelocityRamp::default(),
             parallelism: Parallelism::Serial,
             update: UpdateScheme::Separate,
+            stiffening: 1.0,
+            tangent_check: 0,
         }
     }
 }
@@ -146,6 +165,9 @@ impl ExplicitOptions {
                 "target time step must be finite and > 0",
             );
         }
+        if !(self.stiffening.is_finite() && self.stiffening >= 1.0) {
+            return bad("stiffening", self.stiffening, "must be finite and ≥ 1");
+        }
         if !(self.damping.is_finite() && self.damping >= 0.0) {
             return bad("damping", self.damping, "must be finite and ≥ 0");
         }
@@ -169,6 +191,8 @@ pub struct StepInfo {
     pub added_mass_fraction: f64,
     /// Nodes whose mass was scaled.
     pub scaled_nodes: usize,
+    /// Stiffening ratio the automatic step covers ([`ExplicitOptions::stiffening`]).
+    pub stiffening: f64,
 }
 
 impl StepInfo {
@@ -231,6 +255,10 @@ pub struct CentralDifference<'a, L: FacetLaw> {
     scratch: ForceScratch<L::History>,
     energy: EnergyAccount,
     last: OutputRecord,
+    /// Tangent check: every this many steps (0: off), facet ratios, largest ratio met.
+    check_every: usize,
+    ratios: Vec<f64>,
+    max_ratio: f64,
 }
 
 const PREV: usize = 0;
@@ -262,8 +290,10 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
             TimeStep::Auto { safety } => safety,
             TimeStep::Fixed(_) => 1.0,
         };
+        let stiff = options.stiffening;
         if let Some(target) = options.mass_scaling {
-            let s = mass_scaling_factors(&bound, target, safety);
+            // scaling for ω² ≤ r·bound: the target step as seen by the elastic bound is Δt·√r
+            let s = mass_scaling_factors(&bound, target * stiff.sqrt(), safety);
             scaled_nodes = s.iter().filter(|&&x| x > 1.0).count();
             if scaled_nodes > 0 {
                 mass.scale_nodes(&s)?;
@@ -273,7 +303,7 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
         let dt = match (options.time_step, options.mass_scaling) {
             (TimeStep::Fixed(dt), _) => dt,
             (TimeStep::Auto { .. }, Some(target)) => target,
-            (TimeStep::Auto { safety }, None) => safety * bound.critical_step(),
+            (TimeStep::Auto { safety }, None) => safety * bound.critical_step() / stiff.sqrt(),
         };
         if !(dt.is_finite() && dt > 0.0) {
             return Err(DynamicsError::BadParameter {
@@ -309,6 +339,7 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
             safety,
             added_mass_fraction: mass.added_mass_fraction(),
             scaled_nodes,
+            stiffening: stiff,
         };
         Ok(Self {
             model,
@@ -337,6 +368,13 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
             scratch: ForceScratch::new(model, options.parallelism, options.update),
             energy: EnergyAccount::default(),
             last: OutputRecord::default(),
+            check_every: options.tangent_check,
+            ratios: if options.tangent_check > 0 {
+                vec![1.0; model.n_facets()]
+            } else {
+                Vec::new()
+            },
+            max_ratio: 1.0,
             mass,
         })
     }
@@ -444,6 +482,9 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
             ),
         };
         std::mem::swap(&mut self.committed, &mut self.trial);
+        if self.check_every > 0 && n % self.check_every == 0 {
+            self.check_tangent(n, t)?;
+        }
 
         // g_r = f_ext − Tᵀ f_int − m̂ (λ̈ + ζ λ̇);  a = M_r⁻¹ g_r
         self.map.restrict_into(&self.f_int, &mut self.g);
@@ -526,6 +567,31 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
         std::mem::swap(&mut self.f_int, &mut self.f_int_prev);
         self.step += 1;
         Ok(())
+    }
+
+    /// The tangent check at step `n` (state $u^n$, histories committed at $u^n$).
+    fn check_tangent(&mut self, n: usize, t: f64) -> Result<(), DynamicsError> {
+        tangent_ratios_into(self.model, &self.u[CUR], &self.committed, &mut self.ratios);
+        let (w2, facet) = self.info.bound.tangent_omega2(self.model, &self.ratios);
+        let ratio = self.ratios[facet];
+        self.max_ratio = self.max_ratio.max(ratio);
+        let limit = 2.0 / w2.sqrt();
+        if self.info.dt > limit {
+            return Err(DynamicsError::TangentStep {
+                step: n,
+                time: t,
+                dt: self.info.dt,
+                limit,
+                facet,
+                ratio,
+            });
+        }
+        Ok(())
+    }
+
+    /// Largest facet stiffening ratio $r_k$ met by the tangent checks (1 when none ran).
+    pub fn max_tangent_ratio(&self) -> f64 {
+        self.max_ratio
     }
 
     /// $\hat u^Tr^n$ with $r=M\ddot u+\zeta M\dot u+f_{int}$ at the pattern DOFs (buffers before rotation).

@@ -44,15 +44,42 @@
 //! that the elastic bound does not see (compressive hardening moduli above $E_0$ at large strain,
 //! rounding) and keeps the highest modes away from the neutral-stability limit where the
 //! energy error $(\omega\Delta t)^2/(4-(\omega\Delta t)^2)$ of the scheme grows without bound.
+//!
+//! **Stiffening beyond the elastic moduli** (compressive hardening). The talk's law hardens
+//! exponentially in compression, $\sigma_b=\bar\sigma_c\exp(H_c(-\epsilon_N-\bar\sigma_c/E)/\bar\sigma_c)$,
+//! so its tangent $H_c\sigma_b/\bar\sigma_c$ exceeds $E$ once $\sigma_b>\bar\sigma_c E/H_c$ and has no
+//! upper bound: the largest tangent the law can reach is set by the strain the run reaches, not by
+//! the parameters. Two safeguards, both built on the same domination argument: if every facet's
+//! symmetric tangent satisfies $D^{sym}_k\preceq r_kD^{el}_k$ then $K_t^{sym}\preceq(\max_{k\in t}r_k)K_t$
+//! and the element bound becomes $\omega^2\le\max_t\rho_t\lambda_{max}(K_t,M_t)$, $\rho_t=\max_{k\in t}r_k$
+//! (Gershgorin: $g\max_kr_k$). The facet ratio is
+//! $$r_k=\max\Big(1,\ \lambda_{max}\big(S\,\tfrac12(D_t+D_t^T)\,S\big)\Big),\qquad S=\mathrm{diag}(E_N,E_T,E_T)^{-1/2},$$
+//! with $D_t=\partial\sigma/\partial(\epsilon_N,\epsilon_M,\epsilon_L)$ by forward AD of the law at the current
+//! strain and committed history ([`facet_tangent_ratio`]). The floor 1 keeps the elastic bound: an
+//! unloading facet returns to its elastic moduli. The coupling $\partial\sigma_N/\partial\epsilon_V$ through
+//! $H_c(r_{DV})$ is left out (it vanishes where $H_c=H_{c0}$, i.e. $r_{DV}\le\kappa_{c1}$, the case of
+//! confined compression), and the symmetric part stands for the non-symmetric tangent — an estimate
+//! of the linearized scheme's limit rather than a proof, hence checked at run time:
+//! - a step chosen for a stiffening ratio $r$ given up front ([`ExplicitOptions::stiffening`]):
+//!   $\Delta t=f_s\cdot2/\sqrt{r\,\omega^2_{bound}}$;
+//! - a check every $N$ steps ([`ExplicitOptions::tangent_check`]) of the current
+//!   $\omega^2_{tan}=\min(\max_t\rho_t\lambda_t,\ g\max_kr_k)$ against the step: once
+//!   $\Delta t\,\omega_{tan}>2$ the run stops with [`DynamicsError::TangentStep`] (naming the step,
+//!   the limit and the stiffest facet) instead of diverging.
+//!
+//! [`ExplicitOptions::stiffening`]: super::ExplicitOptions::stiffening
+//! [`ExplicitOptions::tangent_check`]: super::ExplicitOptions::tangent_check
 
 use super::mass::{NodalMass, ReducedMass, cholesky};
 use crate::assembly::DofMap;
 use crate::error::DynamicsError;
 use crate::kinematics::facet_stiffness;
-use crate::material::FacetLaw;
+use crate::material::{FacetLaw, FacetStrain};
 use crate::model::Model;
 use crate::tessellation::Cell;
 use nalgebra::DMatrix;
+use nalgebra::Matrix3;
+use num_dual::DualSVec64;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
@@ -79,6 +106,8 @@ pub struct FrequencyBound {
     pub element: Option<f64>,
     /// Per node $e_i=\max_{t\ni i}\lambda_{max}(K_t,M_t)$, if computed.
     pub node_element: Option<Vec<f64>>,
+    /// Per tet $\lambda_{max}(K_t,M_t)$, if computed.
+    pub tet_element: Option<Vec<f64>>,
 }
 
 impl FrequencyBound {
@@ -96,6 +125,78 @@ impl FrequencyBound {
     /// Critical step $2/\omega_{bound}$ (s); the true critical step is at least this.
     pub fn critical_step(&self) -> f64 {
         2.0 / self.omega()
+    }
+
+    /// Bound of $\omega^2$ for the current tangent, given the facet ratios $r_k\ge1$ of
+    /// [`facet_tangent_ratio`] (module docs): $\min(\max_t\rho_t\lambda_t,\ g\max_kr_k)$. Returns the
+    /// bound and the facet with the largest ratio.
+    pub fn tangent_omega2<L: FacetLaw>(&self, model: &Model<L>, ratios: &[f64]) -> (f64, usize) {
+        let (mut kmax, mut rmax) = (0, 1.0);
+        for (k, &r) in ratios.iter().enumerate() {
+            if r > rmax {
+                (kmax, rmax) = (k, r);
+            }
+        }
+        let mut w2 = self.gershgorin * rmax;
+        if let Some(tets) = &self.tet_element {
+            let mut e: f64 = 0.0;
+            for (t, &l) in tets.iter().enumerate() {
+                let rho = ratios[model.tess.tet_facets(t)]
+                    .iter()
+                    .fold(1.0, |a: f64, &b| a.max(b));
+                e = e.max(rho * l);
+            }
+            w2 = w2.min(e);
+        }
+        (w2, kmax)
+    }
+}
+
+/// Stiffening ratio $r_k$ of facet `k` at the full displacement `u` and the committed histories
+/// `hist` (module docs): the largest eigenvalue, at least 1, of the symmetric tangent scaled by the
+/// elastic moduli. Allocates nothing.
+pub fn facet_tangent_ratio<L: FacetLaw>(
+    model: &Model<L>,
+    k: usize,
+    u: &[f64],
+    hist: &[L::History],
+) -> f64 {
+    type D3 = DualSVec64<3>;
+    let e = model.facet_strain(k, u);
+    let seed = |x: f64, i: usize| D3::from_re(x).derivative(i);
+    let strain = FacetStrain {
+        n: seed(e.n, 0),
+        m: seed(e.m, 1),
+        l: seed(e.l, 2),
+        v: D3::from_re(e.v),
+    };
+    let c = &model.consts[k];
+    let s = model.law.stress(c, &strain, &hist[k]);
+    let el = model.law.elastic_moduli(c);
+    let d = |i: usize, j: usize| -> f64 {
+        let g = s[i]
+            .eps
+            .unwrap_generic(nalgebra::Const::<3>, nalgebra::Const::<1>);
+        g[j]
+    };
+    let a = Matrix3::from_fn(|i, j| 0.5 * (d(i, j) + d(j, i)) / (el[i] * el[j]).sqrt());
+    let lmax = a.symmetric_eigenvalues().max();
+    if lmax.is_finite() {
+        lmax.max(1.0)
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The facet ratios of [`facet_tangent_ratio`] for every facet into `out` (length: facets).
+pub fn tangent_ratios_into<L: FacetLaw>(
+    model: &Model<L>,
+    u: &[f64],
+    hist: &[L::History],
+    out: &mut [f64],
+) {
+    for (k, r) in out.iter_mut().enumerate() {
+        *r = facet_tangent_ratio(model, k, u, hist);
     }
 }
 
@@ -197,8 +298,8 @@ pub fn frequency_bound<L: FacetLaw>(
         })
         .collect();
     let gershgorin = node_gershgorin.iter().fold(0.0, |a: f64, &b| a.max(b));
-    let (element, node_element) = match method {
-        BoundMethod::Gershgorin => (None, None),
+    let (element, node_element, tet_element) = match method {
+        BoundMethod::Gershgorin => (None, None, None),
         BoundMethod::Both => {
             let per_tet = element_eigenvalues(model, mass, map)?;
             let mut per_node = vec![0.0; n_nodes];
@@ -211,6 +312,7 @@ pub fn frequency_bound<L: FacetLaw>(
             (
                 Some(per_tet.iter().fold(0.0, |a: f64, &b| a.max(b))),
                 Some(per_node),
+                Some(per_tet),
             )
         }
     };
@@ -219,6 +321,7 @@ pub fn frequency_bound<L: FacetLaw>(
         node_gershgorin,
         element,
         node_element,
+        tet_element,
     })
 }
 
