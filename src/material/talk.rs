@@ -42,7 +42,10 @@
 //! holonomic limit curve on the limit path. [`FacetLaw::update`] applies the adaptive path switch at
 //! a converged increment (§4.3, option A by default; [`FacetLaw::with_flags_of`] serves option B).
 //! The history maxima $\epsilon_{N,max},\epsilon_{T,max}$ move only on the limit path, so committing an
-//! unloading–reloading state without a switch leaves the history unchanged.
+//! unloading–reloading state without a switch leaves the history unchanged. The limit path carries
+//! the damage offset $\epsilon_{max}-\epsilon^c$ of the anchor (tension; divided by $\sqrt\alpha$ in shear),
+//! so that a non-proportional path or option B's re-solve cannot lift a facet above
+//! $\sigma_b(\epsilon_{max})$ (see [`transition`](super::transition)).
 //!
 //! **Safeguards** (§3.5): see [`effective`](super::effective); $(2\omega/\pi)^{n}$ uses the regularized
 //! power (chord below $0.01$).
@@ -191,6 +194,7 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
             lim,
             ur_floor: Some(xm),
             beta: self.options.transition_width,
+            lim_shift: (ts.eps_max(self.alpha) - ts.anchor.x).max(0.0),
         }
     }
 
@@ -233,6 +237,7 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
             lim,
             ur_floor: Some(xm),
             beta: self.options.transition_width,
+            lim_shift: ((ts.eps_max(self.alpha) - ts.anchor.x) / self.sqrt_alpha).max(0.0),
         }
     }
 
@@ -257,6 +262,7 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
             lim,
             ur_floor: None,
             beta: self.options.transition_width,
+            lim_shift: 0.0,
         }
     }
 

@@ -38,8 +38,19 @@
 //! reported by the material-point driver dips by that much: the price of a $C^1$ law.
 //!
 //! **Paths** (§4.3): `UnloadReload` evaluates the transition curve above; `Limit` evaluates the limit
-//! curve holonomically, $y=\min(E_{ur}x,\ y_b(x))$ with the floor at $x_0$ (no history cap), so a facet that
-//! starts to unload inside an increment retraces the curve smoothly. At a committed increment
+//! curve holonomically, $y=\min(E_{ur}x,\ y_b(x+d))$ with the floor at $x_0$ (no history cap), so a facet
+//! that starts to unload inside an increment retraces the curve smoothly. The damage offset
+//! $d=\max(0,x^c_{max}-x^c)$, frozen during the increment, is the gap between the history's damage
+//! strain (the spec's $\epsilon_{max}$ from the component maxima $\epsilon_{N,max},\epsilon_{T,max}$) and the
+//! anchor's strain. It is zero on a proportional path, where the two coincide. Under a
+//! non-proportional path they part — the effective strain can grow on the limit path while the
+//! normal strain falls and the shear rises, so $\epsilon<\epsilon_{max}$ — and without the offset the
+//! holonomic curve would give the facet the strength of its *current* effective strain, above
+//! $\sigma_b(\epsilon_{max})$: a damaged facet would heal. The same happens in option B's re-solve, whose
+//! limit flag starts from an unloading–reloading anchor below $\epsilon_{max}$. With the offset the
+//! committed limit point lies on $\sigma_b(\epsilon_{max})$ and the curve stays smooth (one shifted
+//! argument) inside the increment. A deviation from the spec's literal holonomic rule (§4.3,
+//! $\epsilon_{max}=\epsilon$), which heals in this case. At a committed increment
 //! ([`commit`]): `UnloadReload` with $x>\max(x_{int},x_f)$ switches to `Limit` (anchor ← current point on
 //! the curve); `Limit` with $x<x^c$ (it unloaded) switches to `UnloadReload` keeping the anchor at the
 //! last point on the curve, so the new line is the true elastic unloading line; otherwise `Limit` moves
@@ -308,6 +319,8 @@ pub struct Branch<T> {
     pub lim: ExpCurve<T>,
     pub ur_floor: Option<T>,
     pub beta: f64,
+    /// Damage offset of the limit path, $d=\max(0,x_{max}^c-x^c)\ge0$ (module docs; 0 for hardening).
+    pub lim_shift: f64,
 }
 
 /// Outcome of [`Branch::commit`].
@@ -331,7 +344,17 @@ impl<T: Scalar> Branch<T> {
                 let tr = transition(&self.anchor, self.e, &ur, self.beta);
                 ur_value(x, &self.anchor, self.e, tr.as_ref())
             }
-            Path::Limit => lim_value(x, self.e, &self.lim),
+            Path::Limit => self.lim_shifted(x),
+        }
+    }
+
+    /// The limit path with the damage offset: $\min(E_{ur}x,\ y_b(x+d))$.
+    #[inline]
+    fn lim_shifted(&self, x: T) -> T {
+        if self.lim_shift > 0.0 {
+            min_re(x * self.e, self.lim.value(x + lift::<T>(self.lim_shift)))
+        } else {
+            lim_value(x, self.e, &self.lim)
         }
     }
 }
@@ -366,16 +389,21 @@ impl Branch<f64> {
 
     /// The path switch at a converged strain magnitude `x` (rules of the module docs).
     pub fn commit(&self, x: f64) -> Committed {
-        let switch_at = match self.anchor.path {
+        let (switch_at, y_lim) = match self.anchor.path {
             Path::UnloadReload => {
                 let ur = self.lim.with_floor(self.ur_floor);
                 let tr = transition(&self.anchor, self.e, &ur, self.beta);
-                switch_point(tr.as_ref(), &ur)
+                // a switch happens beyond the history cap, where the holonomic curve is the
+                // damaged one
+                (
+                    switch_point(tr.as_ref(), &ur),
+                    lim_value(x, self.e, &self.lim),
+                )
             }
-            Path::Limit => f64::INFINITY,
+            Path::Limit => (f64::INFINITY, self.lim_shifted(x)),
         };
         let mut a = self.anchor;
-        let switched = commit(&mut a, x, switch_at, lim_value(x, self.e, &self.lim));
+        let switched = commit(&mut a, x, switch_at, y_lim);
         let moved = (a.path == Path::Limit).then_some((a.x, a.y));
         Committed {
             path: a.path,
