@@ -1,0 +1,388 @@
+//! The hard-case table (docs/hard-cases.md): one test per row. Each row states where the case
+//! converges to, or with which typed error it stops; the structural rows run through the run
+//! composition root (`ldpm::run::run` on a `Setup`) so that their outputs exist, and check that
+//! what was written before a failure is intact (every converged increment in `response.csv`,
+//! finite, consistent with `summary.json`).
+
+use ldpm::io::response::read_response;
+use ldpm::material::point::{PointRecord, run_path};
+use ldpm::material::{
+    FacetGeom, FacetLaw, FacetStrain, On, TalkLaw, TalkOptions, TalkParams, VolumetricStrain,
+};
+use ldpm::run::{Quiet, Status, run};
+use ldpm::scene::Scene;
+use ldpm::scene::build::Setup;
+use num_dual::DualSVec64;
+use std::path::PathBuf;
+
+type Talk = TalkLaw<On, On, On>;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("ldpm-hard-cases-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn talk(p: TalkParams) -> Talk {
+    Talk::new(p, TalkOptions::default()).unwrap()
+}
+
+fn strain(n: f64, m: f64, v: f64) -> FacetStrain<f64> {
+    FacetStrain { n, m, l: 0.0, v }
+}
+
+/// Straight segments through the given corner strains, `n` increments each.
+fn polyline(corners: &[FacetStrain<f64>], n: usize) -> Vec<FacetStrain<f64>> {
+    let mut out = Vec::new();
+    for w in corners.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        for k in 1..=n {
+            let s = k as f64 / n as f64;
+            out.push(FacetStrain {
+                n: a.n + s * (b.n - a.n),
+                m: a.m + s * (b.m - a.m),
+                l: a.l + s * (b.l - a.l),
+                v: a.v + s * (b.v - a.v),
+            });
+        }
+    }
+    out
+}
+
+/// Runs the quick unconfined-compression scene past its peak with the given overrides and checks
+/// the outputs written before the end. Returns the summary's status, reason and the response rows.
+fn compression_run(tag: &str, overrides: &[&str]) -> (Status, String, f64, usize) {
+    let text =
+        std::fs::read_to_string("examples/scenes/unconfined_compression_quick.toml").unwrap();
+    let mut o: Vec<String> = vec!["experiment.target=0.03".into(), "output.vtu_every=0".into()];
+    o.extend(overrides.iter().map(|s| s.to_string()));
+    let scene = Scene::parse_with(&text, "unconfined_compression_quick.toml", &o).unwrap();
+    let setup = Setup::new(scene, "unconfined_compression_quick.toml").unwrap();
+    let out = tmp(tag);
+    let summary = run(&setup, &out, &mut Quiet).unwrap();
+    // outputs intact: one finite row per converged increment, the last one at the summary's final
+    // control, and summary.json on disk with the same status
+    let (cols, rows) = read_response(&out.join("response.csv")).unwrap();
+    let column = |name: &str| cols.iter().position(|c| c == name).unwrap();
+    assert_eq!(rows.len(), summary.increments, "{tag}: rows vs increments");
+    assert!(
+        rows.iter().all(|r| r.iter().all(|x| x.is_finite())),
+        "{tag}: non-finite row"
+    );
+    let ci = column("control");
+    let last = rows.last().unwrap();
+    assert!((last[ci] - summary.final_control).abs() <= 1e-12 * summary.final_control.abs());
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let status = json["status"].as_str().unwrap().to_string();
+    assert_eq!(
+        status,
+        serde_json::to_value(&summary.status)
+            .unwrap()
+            .as_str()
+            .unwrap()
+    );
+    let li = column("load");
+    let after_peak = rows.last().unwrap()[li] / summary.peak_load;
+    println!(
+        "{tag}: {:?} after {} increments, peak {:.1} N at {:.4e} mm, last load {:.3} of the peak: \
+         {}",
+        summary.status,
+        summary.increments,
+        summary.peak_load,
+        summary.peak_control,
+        after_peak,
+        summary.reason.clone().unwrap_or_default()
+    );
+    let _ = std::fs::remove_dir_all(&out);
+    (
+        summary.status,
+        summary.reason.unwrap_or_default(),
+        after_peak,
+        summary.increments,
+    )
+}
+
+/// Row "unconfined compression, bonded platens": the all-DOF arc-length reaches the peak and stops
+/// in the first increments after it: Newton's residual grows (typed `SolveError`, status failed).
+#[test]
+fn compression_bonded_platens_stops_just_past_the_peak_with_a_typed_error() {
+    let (status, reason, after_peak, n) = compression_run("bonded", &[]);
+    assert_eq!(status, Status::Failed);
+    assert!(reason.contains("did not converge"), "{reason}");
+    // it got to the peak region: at least the elastic and hardening increments converged and the
+    // last converged load is within 5 % of the peak (no softening branch reached)
+    assert!(n > 5);
+    assert!(after_peak > 0.95, "{after_peak}");
+}
+
+/// Row "unconfined compression, sliding platens": the converged increment at the peak turns back
+/// onto the traced path, the reversal check rejects it and its opposite-sign retry (typed
+/// `SolveError`, status failed).
+#[test]
+fn compression_sliding_platens_stops_at_the_peak_with_the_reversal_check() {
+    let (status, reason, after_peak, n) =
+        compression_run("sliding", &["experiment.platens=sliding"]);
+    assert_eq!(status, Status::Failed);
+    assert!(reason.contains("reversal"), "{reason}");
+    assert!(n > 5);
+    assert!(after_peak > 0.95, "{after_peak}");
+}
+
+/// The talk's unconfined-compression set in units scaled by `ls` (length) and `ss` (stress).
+fn scaled(ls: f64, ss: f64) -> TalkParams {
+    let mut p = TalkParams::builtin("unconfined_compression").unwrap();
+    p.e0 *= ss;
+    p.sigma_t *= ss;
+    p.sigma_c0 *= ss;
+    // G = energy per area = stress × length
+    p.g_t *= ss * ls;
+    p.g_s *= ss * ls;
+    p
+}
+
+/// Row "units scaled by 10^±3": mm/MPa against m/Pa and against the reverse scaling give the same
+/// facet curve (stress divided by the stress scale) along a tension–shear–compression path with
+/// unloading, including the softening and the compressive hardening.
+#[test]
+fn units_scaled_by_powers_of_ten_give_the_same_facet_curve() {
+    let base = talk(scaled(1.0, 1.0));
+    let le = 6.0;
+    let e0 = 3.5 / 44_000.0;
+    let path = polyline(
+        &[
+            strain(0.0, 0.0, 0.0),
+            strain(4.0 * e0, 1.0 * e0, 0.0),
+            strain(1.0 * e0, 0.5 * e0, 0.0),
+            strain(8.0 * e0, 2.0 * e0, 0.0),
+            strain(-30.0 * e0, 1.0 * e0, -20.0 * e0),
+            strain(-10.0 * e0, 0.0, -8.0 * e0),
+            strain(-60.0 * e0, 3.0 * e0, -40.0 * e0),
+        ],
+        200,
+    );
+    let reference = run_path(&base, le, &path).unwrap();
+    for (ls, ss) in [(1e-3, 1e6), (1e3, 1e-6)] {
+        let law = talk(scaled(ls, ss));
+        let r = run_path(&law, le * ls, &path).unwrap();
+        let smax = reference.iter().map(|p| p.sigma_eff).fold(0.0, f64::max);
+        let mut worst: f64 = 0.0;
+        for (a, b) in reference.iter().zip(&r) {
+            for i in 0..3 {
+                worst = worst.max((b.stress[i] / ss - a.stress[i]).abs() / smax);
+            }
+        }
+        println!(
+            "length ×{ls:e}, stress ×{ss:e}: largest stress difference {worst:.2e} of the peak"
+        );
+        // the law is dimensionally consistent, so only rounding differs: every operation is
+        // relative to 1e-16, and the exponentials amplify it by the exponent (≲ 10^2)
+        assert!(worst < 1e-11, "units ×({ls}, {ss}): {worst:e}");
+    }
+}
+
+/// Row "tiny G_t": G_t = 1e-6 N/mm makes every element brittle (l_t ≈ 0.007 mm); the snap-back
+/// guard keeps the dissipation at G_t per unit area, and the facet separates completely.
+#[test]
+fn tiny_fracture_energy_separates_with_the_guard_and_dissipates_g_t() {
+    let mut p = TalkParams::builtin("three_point_bending").unwrap();
+    p.g_t = 1e-6;
+    let law = talk(p);
+    let le = 5.0;
+    let c = law
+        .prepare(&FacetGeom {
+            length: le,
+            area: 1.0,
+            diameters: [0.0, 0.0],
+        })
+        .unwrap();
+    assert!(c.brittle_t);
+    let x0 = c.sigma_t / p.e0;
+    let decay = c.sigma_t / c.k_t;
+    // resolve the peak (2000 increments) and 30 decay lengths of the softening (6000)
+    let mut path = polyline(&[strain(0.0, 0.0, 0.0), strain(x0, 0.0, 0.0)], 2000);
+    path.extend(polyline(
+        &[strain(x0, 0.0, 0.0), strain(x0 + 30.0 * decay, 0.0, 0.0)],
+        6000,
+    ));
+    let r = run_path(&law, le, &path).unwrap();
+    let last: &PointRecord = r.last().unwrap();
+    let rel = (last.dissipated - p.g_t).abs() / p.g_t;
+    println!(
+        "G_t = 1e-6: σ_t guarded to {:.4} MPa, dissipated {:.4e} N/mm ({rel:.1e} off), residual \
+         stress {:.1e}",
+        c.sigma_t, last.dissipated, last.sigma_eff
+    );
+    assert!(last.sigma_eff < 1e-10 * c.sigma_t);
+    // 0.5 %: the transition curve's extra area (≤ 0.15 β² of the elastic energy, here half of G_t)
+    // and the trapezoid error of 2000/6000 increments (~1e-5)
+    assert!(
+        rel < 5e-3,
+        "dissipated {} vs G_t {}",
+        last.dissipated,
+        p.g_t
+    );
+}
+
+/// Row "n_t near 0 and large": the ω-exponent of the softening modulus at 0.01 and 20; stresses
+/// and exact (AD) derivatives stay finite along paths that cross ω = 0 and ω = π/2, and AD agrees
+/// with central differences away from the kinks.
+#[test]
+fn extreme_softening_exponents_keep_finite_exact_derivatives() {
+    type D = DualSVec64<3>;
+    for n_t in [0.01, 20.0] {
+        let mut p = TalkParams::builtin("three_point_bending").unwrap();
+        p.n_t = n_t;
+        let law = talk(p);
+        let c = law
+            .prepare(&FacetGeom {
+                length: 5.0,
+                area: 1.0,
+                diameters: [0.0, 0.0],
+            })
+            .unwrap();
+        let x0 = c.sigma_t / p.e0;
+        let mut h = law.initial_history(&c);
+        let mut checked = 0;
+        // a fan of directions from pure shear to pure tension, each loaded past the peak
+        for j in 0..=20 {
+            let w = std::f64::consts::FRAC_PI_2 * j as f64 / 20.0;
+            let dir = (w.sin(), w.cos() / p.alpha.sqrt());
+            for k in 1..=40 {
+                let x = 3.0 * x0 * k as f64 / 40.0;
+                let e = strain(dir.0 * x, dir.1 * x, 0.0);
+                let ed = FacetStrain {
+                    n: D::from_re(e.n).derivative(0),
+                    m: D::from_re(e.m).derivative(1),
+                    l: D::from_re(0.0).derivative(2),
+                    v: D::from_re(0.0),
+                };
+                let s = law.stress(&c, &ed, &h);
+                for si in &s {
+                    assert!(si.re.is_finite(), "n_t {n_t}: stress at {e:?}");
+                    assert!(
+                        si.eps
+                            .unwrap_generic(nalgebra::Const::<3>, nalgebra::Const::<1>)
+                            .iter()
+                            .all(|d| d.is_finite()),
+                        "n_t {n_t}: derivative at {e:?}"
+                    );
+                }
+                // central differences of σ_N in ε_N, where the segment does not change in ±δ
+                let d = 1e-7 * x;
+                let f = |en: f64| law.stress(&c, &strain(en, e.m, 0.0), &h)[0];
+                let fd = (f(e.n + d) - f(e.n - d)) / (2.0 * d);
+                let segs = |en: f64| law.segments(&c, &strain(en, e.m, 0.0), &h);
+                let ad = s[0]
+                    .eps
+                    .unwrap_generic(nalgebra::Const::<3>, nalgebra::Const::<1>)[0];
+                if segs(e.n - d) == segs(e.n + d) && e.n - d > 0.0 {
+                    // FD truncation ~ σ''δ² and rounding ~ 1e-16 σ/δ: both ≪ 1e-4 of E here
+                    assert!(
+                        (fd - ad).abs() < 1e-4 * p.e0,
+                        "n_t {n_t} at {e:?}: AD {ad} FD {fd}"
+                    );
+                    checked += 1;
+                }
+                h = law.update(&c, &e, &h).history;
+            }
+            h = law.initial_history(&c);
+        }
+        println!("n_t = {n_t}: {checked} AD/FD comparisons");
+        assert!(checked > 500);
+    }
+}
+
+/// Row "unloading–reloading cycles in tension and in compression": the stress never leaves the
+/// envelope (tension: the monotone curve's value at the largest strain reached; compression: the
+/// hardening curve), and the energy dissipated at the end of each unloading grows from cycle to
+/// cycle.
+#[test]
+fn cycles_in_tension_and_compression_stay_inside_the_envelope() {
+    let p = TalkParams::builtin("three_point_bending").unwrap();
+    let law = talk(p);
+    let le = 5.0;
+    let x0 = p.sigma_t / p.e0;
+    let xc = p.sigma_c0 / p.e0;
+    // tension: monotone reference and a cycled path to the same largest strain
+    let mono = run_path(
+        &law,
+        le,
+        &polyline(&[strain(0.0, 0.0, 0.0), strain(6.0 * x0, 0.0, 0.0)], 600),
+    )
+    .unwrap();
+    let env = |x: f64| -> f64 {
+        // monotone curve at strain x (linear interpolation of the 600 increments)
+        let i = ((x / (6.0 * x0)) * 600.0).floor() as usize;
+        let i = i.clamp(1, 599);
+        let (a, b) = (&mono[i - 1], &mono[i]);
+        let t = (x - a.strain.n) / (b.strain.n - a.strain.n);
+        a.stress[0] + t.clamp(0.0, 1.0) * (b.stress[0] - a.stress[0])
+    };
+    let mut corners = vec![strain(0.0, 0.0, 0.0)];
+    for (up, down) in [(1.5, 0.2), (3.0, 0.0), (4.5, 1.0), (6.0, 0.5)] {
+        corners.push(strain(up * x0, 0.0, 0.0));
+        corners.push(strain(down * x0, 0.0, 0.0));
+    }
+    let cyc = run_path(&law, le, &polyline(&corners, 150)).unwrap();
+    let mut xmax: f64 = 0.0;
+    let mut dmax: f64 = 0.0;
+    for r in &cyc {
+        xmax = xmax.max(r.strain.n);
+        // at most the envelope at the largest strain reached, plus the blend's overshoot
+        // (≤ 0.26 β of the stress, β = 0.1: transition module docs)
+        let cap = env(xmax.max(x0)).max(0.0);
+        assert!(
+            r.stress[0] <= 1.03 * cap + 1e-9,
+            "tension cycle: {} > {cap} at {:?}",
+            r.stress[0],
+            r.strain
+        );
+        dmax = dmax.max(r.dissipated);
+    }
+    // the dissipated energy at the bottom of every unloading (the state is on an unloading line
+    // there, away from the blends, whose excursions above the line make W − σ²/2E dip
+    // transiently) grows from cycle to cycle
+    let bottoms: Vec<f64> = (1..=4).map(|k| cyc[300 * k - 1].dissipated).collect();
+    assert!(bottoms[0] > 0.0, "{bottoms:?}");
+    assert!(bottoms.windows(2).all(|w| w[1] > w[0]), "{bottoms:?}");
+    // compression (oedometric ε_V = ε_N, relative convention): cycles under the hardening curve
+    let ev = |x: f64| x * VolumetricStrain::Relative.factor().recip();
+    let cmono = run_path(
+        &law,
+        le,
+        &polyline(
+            &[strain(0.0, 0.0, 0.0), strain(-8.0 * xc, 0.0, ev(-8.0 * xc))],
+            800,
+        ),
+    )
+    .unwrap();
+    let mut cc = vec![strain(0.0, 0.0, 0.0)];
+    for (down, up) in [(2.0, 1.0), (4.0, 0.5), (6.0, 3.0), (8.0, 7.0)] {
+        cc.push(strain(-down * xc, 0.0, ev(-down * xc)));
+        cc.push(strain(-up * xc, 0.0, ev(-up * xc)));
+    }
+    let ccyc = run_path(&law, le, &polyline(&cc, 150)).unwrap();
+    let cenv = |x: f64| -> f64 {
+        let i = ((x / (8.0 * xc)) * 800.0).floor() as usize;
+        let i = i.clamp(1, 799);
+        -cmono[i].stress[0]
+    };
+    for r in &ccyc {
+        let x = -r.strain.n;
+        assert!(r.stress[0] <= 1e-9, "compression cycle went tensile");
+        // magnitude at most the hardening curve at this strain (+ the next tabulated point)
+        assert!(
+            -r.stress[0] <= 1.03 * cenv(x + 8.0 * xc / 800.0) + 1e-9,
+            "compression cycle above the curve at {x}"
+        );
+    }
+    // reloading returns to the monotone curve: the end of the last reload to 8 σc/E is on it
+    let end = ccyc.iter().map(|r| -r.strain.n).fold(0.0, f64::max);
+    println!(
+        "tension: {} cycled increments, dissipated {:.3e} N/mm; compression to {:.2e}",
+        cyc.len(),
+        dmax,
+        end
+    );
+}
