@@ -22,14 +22,14 @@ use crate::material::FacetLaw;
 use crate::scene::build::Setup;
 use crate::scene::tables::{
     ColoringName, ElementModeName, JacobianName, LinearName, LuKindName, OrderingName,
-    PathSwitchName, SignRuleName, SolverTable, StepperName, TangentName,
+    PathConstraintName, PathSwitchName, SignRuleName, SolverTable, StepperName, TangentName,
 };
 use crate::solve::lattice::LatticeProblem;
 use crate::solve::{
     ArcLength, ArcLengthOptions, AttemptFailure, Convergence, DisplacementControl,
     DisplacementControlOptions, Driver, DriverOptions, IncrementRecord, InitialStep, Observer,
-    PathSwitch, RunReport, SignRule, SolveError, SolverState, StaticProblem, StopReason,
-    TangentPolicy, Termination,
+    PathConstraint, PathSwitch, RunReport, SignRule, SolveError, SolverState, StaticProblem,
+    StopReason, TangentPolicy, Termination,
 };
 use std::path::Path;
 
@@ -254,6 +254,10 @@ pub fn run<L: FacetLaw + 'static>(
                 tangent: tangent(s),
                 convergence: convergence(s),
                 path_switch: path_switch(s),
+                constraint: match s.path_constraint.unwrap_or_default() {
+                    PathConstraintName::Displacement => PathConstraint::Displacement,
+                    PathConstraintName::Dissipation => PathConstraint::dissipation(),
+                },
                 sign_rule: match s.sign_rule.unwrap_or_default() {
                     SignRuleName::CollaborativeSecant => SignRule::default(),
                     SignRuleName::Collaborative => SignRule::collaborative(),

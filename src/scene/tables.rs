@@ -278,6 +278,17 @@ pub enum SignRuleName {
     Secant,
 }
 
+/// Path constraint of the arc-length (`[solver] path_constraint`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PathConstraintName {
+    /// All-DOF cylindrical constraint (default).
+    #[default]
+    Displacement,
+    /// Dissipated energy with automatic switching from and back to the displacement constraint.
+    Dissipation,
+}
+
 /// Path-switch options (spec §4.3).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum PathSwitchName {
@@ -331,6 +342,9 @@ pub struct SolverTable {
     pub sign_rule: Option<SignRuleName>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub path_switch: Option<PathSwitchName>,
+    /// Arc-length path constraint (default displacement).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path_constraint: Option<PathConstraintName>,
     /// Stop when the load falls to this fraction of the peak after the peak.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub load_drop: Option<f64>,
@@ -464,7 +478,7 @@ impl SolverTable {
             return Err((T, "safety".into(), format!("{s} must be in (0, 1]")));
         }
         let explicit = self.stepper == StepperName::Explicit;
-        let statics: [(&str, bool); 13] = [
+        let statics: [(&str, bool); 14] = [
             ("ordering", self.ordering.is_some()),
             ("lu", self.lu.is_some()),
             ("jacobian", self.jacobian.is_some()),
@@ -478,6 +492,7 @@ impl SolverTable {
             ("max_iterations", self.max_iterations.is_some()),
             ("sign_rule", self.sign_rule.is_some()),
             ("path_switch", self.path_switch.is_some()),
+            ("path_constraint", self.path_constraint.is_some()),
         ];
         let dynamics: [(&str, bool); 7] = [
             ("velocity", self.velocity.is_some()),
