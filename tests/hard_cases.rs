@@ -386,3 +386,31 @@ fn cycles_in_tension_and_compression_stay_inside_the_envelope() {
         end
     );
 }
+
+/// The `[solver] path_constraint` key selects the constraint the rows above name; a bad value is an
+/// error naming the key.
+#[test]
+fn path_constraint_key_is_validated() {
+    let text =
+        std::fs::read_to_string("examples/scenes/unconfined_compression_quick.toml").unwrap();
+    for ok in ["displacement", "dissipation"] {
+        let s = Scene::parse_with(&text, "uc.toml", &[format!("solver.path_constraint={ok}")]);
+        assert!(s.is_ok(), "{ok}: {:?}", s.err());
+    }
+    let e = Scene::parse_with(&text, "uc.toml", &["solver.path_constraint=energy".into()])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("path_constraint"), "{e}");
+    let e = Scene::parse_with(
+        &text,
+        "uc.toml",
+        &[
+            "solver.stepper=explicit".into(),
+            "solver.path_constraint=dissipation".into(),
+        ],
+    );
+    assert!(
+        e.is_err(),
+        "a static key accepted with the explicit stepper"
+    );
+}
