@@ -21,6 +21,9 @@ pub struct ExperimentTable {
     /// Biaxial: the stress ratio `[σ1, σ2]` (x and y; negative = compression), default `[-1, 0]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ratio: Option<[f64; 2]>,
+    /// Unloading–reloading: control values visited in turn after `target`, mm (static steppers).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cycles: Vec<f64>,
 }
 
 /// The four experiments of the talk.
@@ -388,6 +391,14 @@ pub struct OutputTable {
     /// Explicit: one `response.csv` row every N steps (default: about 400 rows per run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub explicit_every: Option<usize>,
+    /// A checkpoint every N converged increments (explicit: output rows); 0 = none by count
+    /// (default `run::checkpoint::DEFAULT_EVERY`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint_every: Option<usize>,
+    /// A checkpoint at least every this many wall seconds (default
+    /// `run::checkpoint::DEFAULT_SECONDS`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint_seconds: Option<f64>,
 }
 
 fn default_vtu_every() -> usize {
@@ -404,6 +415,8 @@ impl Default for OutputTable {
             vtu_ascii: false,
             plot: true,
             explicit_every: None,
+            checkpoint_every: None,
+            checkpoint_seconds: None,
         }
     }
 }
@@ -561,7 +574,8 @@ impl SolverTable {
 
 impl OutputTable {
     pub fn check(&self) -> Result<(), KeyProblem> {
-        count("output", "explicit_every", self.explicit_every)
+        count("output", "explicit_every", self.explicit_every)?;
+        positive("output", "checkpoint_seconds", self.checkpoint_seconds)
     }
 }
 
@@ -569,6 +583,9 @@ impl ExperimentTable {
     pub fn check(&self) -> Result<(), KeyProblem> {
         const T: &str = "experiment";
         positive(T, "target", self.target)?;
+        if let Some(x) = self.cycles.iter().find(|x| !x.is_finite()) {
+            return Err((T, "cycles".into(), format!("{x} must be finite")));
+        }
         if self.platens.is_some() && self.preset != Preset::UnconfinedCompression {
             return Err((
                 T,
@@ -595,6 +612,11 @@ impl ExperimentTable {
         Ok(())
     }
 }
+
+/// Why cycles are refused with the arc-length and the explicit stepper (see [`crate::run::statics`]).
+pub const CYCLES_NEED_DISPLACEMENT: &str = "unloading–reloading cycles need stepper = \"displacement\": \
+     unloading from a damaged state leaves the path the arc-length follows, and the explicit loading \
+     is a velocity ramp";
 
 /// Checks `[loading]` against the platens, supports and stepper of the scene: names resolve,
 /// values are finite, the control is well defined, the stepper can drive this loading.
@@ -774,14 +796,7 @@ pub fn check_loading(
         return err("loading", "cycles", format!("{x} must be finite"));
     }
     if !l.cycles.is_empty() && stepper != StepperName::Displacement {
-        return err(
-            "loading",
-            "cycles",
-            format!(
-                "unloading–reloading cycles need stepper = \"displacement\" (stepper = \"{}\")",
-                stepper.name()
-            ),
-        );
+        return err("loading", "cycles", CYCLES_NEED_DISPLACEMENT.into());
     }
     positive("loading", "stress_per_load", l.stress_per_load)?;
     positive("loading", "strain_per_control", l.strain_per_control)?;
