@@ -14,8 +14,9 @@
 //! 2. at the step reported for the stiffening ratio of the law at the applied strain: bounded,
 //!    energy balanced, the check never fires.
 //!
-//! Measured, not asserted: on this lattice the elastic step (even at $f_s=1$) did not diverge by
-//! 3 % axial strain (largest facet ratio ≈ 3.8, energy error ≈ 0.5 %): the element bound is about
+//! Measured, not asserted (with the separate force and history passes): on this lattice the elastic
+//! step (even at $f_s=1$) did not diverge by 3 % axial strain (largest facet ratio ≈ 3.8, energy
+//! error ≈ 0.5 %): the element bound is about
 //! twice the true $\omega^2_{max}$ and the stiffest facets do not carry the highest mode alone. The
 //! check is conservative by the same factor and fires at a facet ratio of about 2.
 
