@@ -29,14 +29,14 @@ use crate::material::words;
 use crate::scene::build::Setup;
 use crate::scene::tables::{
     ColoringName, ElementModeName, JacobianName, LinearName, LuKindName, OrderingName,
-    PathSwitchName, SignRuleName, SolverTable, StepperName, TangentName,
+    PathConstraintName, PathSwitchName, SignRuleName, SolverTable, StepperName, TangentName,
 };
 use crate::solve::lattice::{ControlDof, LatticeProblem};
 use crate::solve::{
     ArcLength, ArcLengthOptions, AttemptFailure, Convergence, DisplacementControl,
     DisplacementControlOptions, Driver, DriverOptions, IncrementRecord, InitialStep, Observer,
-    PathSwitch, RunReport, SignRule, SolveError, SolverState, StaticProblem, Stepper, StopReason,
-    TangentPolicy, Termination,
+    PathConstraint, PathSwitch, RunReport, SignRule, SolveError, SolverState, StaticProblem,
+    Stepper, StopReason, TangentPolicy, Termination,
 };
 use std::path::Path;
 
@@ -459,6 +459,10 @@ pub fn run_from<L: FacetLaw + 'static>(
                 tangent: tangent(s),
                 convergence: convergence(s),
                 path_switch: path_switch(s),
+                constraint: match s.path_constraint.unwrap_or_default() {
+                    PathConstraintName::Displacement => PathConstraint::Displacement,
+                    PathConstraintName::Dissipation => PathConstraint::dissipation(),
+                },
                 sign_rule: match s.sign_rule.unwrap_or_default() {
                     SignRuleName::CollaborativeSecant => SignRule::default(),
                     SignRuleName::Collaborative => SignRule::collaborative(),
