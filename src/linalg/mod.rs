@@ -17,6 +17,7 @@
 pub mod any;
 pub mod dense_lu;
 pub mod faer_lu;
+pub mod gmres;
 pub mod matrix_market;
 pub mod multifrontal;
 pub mod ordering;
@@ -25,6 +26,7 @@ pub mod pcg;
 pub use any::AnySolver;
 pub use dense_lu::DenseLu;
 pub use faer_lu::{FaerLu, FaerLuOptions, LuKind};
+pub use gmres::{Gmres, GmresOptions, GmresReport, KrylovOperator};
 pub use matrix_market::{read_matrix_market, write_matrix_market};
 pub use ordering::{FactorCounts, LuOrdering};
 pub use pcg::{PcgReport, pcg};

@@ -27,8 +27,8 @@ use crate::scene::tables::{
 use crate::solve::lattice::LatticeProblem;
 use crate::solve::{
     ArcLength, ArcLengthOptions, AttemptFailure, Convergence, DisplacementControl,
-    DisplacementControlOptions, Driver, DriverOptions, IncrementRecord, InitialStep, Observer,
-    PathSwitch, RunReport, SignRule, SolveError, SolverState, StaticProblem, StopReason,
+    DisplacementControlOptions, Driver, DriverOptions, IncrementRecord, InitialStep, KrylovOptions,
+    Observer, PathSwitch, RunReport, SignRule, SolveError, SolverState, StaticProblem, StopReason,
     TangentPolicy, Termination,
 };
 use std::path::Path;
@@ -96,6 +96,16 @@ fn tangent(s: &SolverTable) -> TangentPolicy {
     match s.tangent.unwrap_or_default() {
         TangentName::Full => TangentPolicy::Full,
         TangentName::Modified => TangentPolicy::modified(),
+        TangentName::Krylov => {
+            let mut k = KrylovOptions::default();
+            if let Some(m) = s.krylov_max_iterations {
+                k.max_iterations = m;
+            }
+            if let Some(t) = s.krylov_tolerance {
+                k.tolerance = t;
+            }
+            TangentPolicy::Krylov(k)
+        }
     }
 }
 
@@ -153,6 +163,9 @@ impl<L: FacetLaw> Observer<Problem<L>> for RunObserver<'_, L> {
             r.norms.residual,
             r.switched as f64,
             self.fields.total_dissipated(),
+            r.times.factorizations as f64,
+            r.times.solves as f64,
+            r.times.krylov_iterations as f64,
         ]);
         let res = self.outputs.row(v).and_then(|_| {
             self.outputs
@@ -183,7 +196,15 @@ pub fn run<L: FacetLaw + 'static>(
         setup,
         law,
         out,
-        &["iterations", "residual", "switched", "dissipated"],
+        &[
+            "iterations",
+            "residual",
+            "switched",
+            "dissipated",
+            "factorizations",
+            "solves",
+            "krylov_iterations",
+        ],
     )?;
     let fail = |summary: &mut Summary, outputs: &mut Outputs, reason: String| {
         fail_early(setup, summary, outputs, t_start, reason)

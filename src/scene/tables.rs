@@ -263,6 +263,8 @@ pub enum TangentName {
     #[default]
     Full,
     Modified,
+    /// GMRES on the exact tangent preconditioned by a lagged factorization.
+    Krylov,
 }
 
 /// Sign rules of the arc-length predictor.
@@ -311,6 +313,12 @@ pub struct SolverTable {
     pub threads: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tangent: Option<TangentName>,
+    /// `tangent = "krylov"`: GMRES iterations before a refactorization (default 30).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub krylov_max_iterations: Option<usize>,
+    /// `tangent = "krylov"`: relative residual of each linear solve (default 1e-8).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub krylov_tolerance: Option<f64>,
     /// Relative residual tolerance $\eta_R$ (spec §5.6), default 1e-4.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tolerance: Option<f64>,
@@ -422,6 +430,26 @@ impl SolverTable {
         count(T, "max_iterations", self.max_iterations)?;
         count(T, "max_increments", self.max_increments)?;
         count(T, "threads", self.threads)?;
+        count(T, "krylov_max_iterations", self.krylov_max_iterations)?;
+        if let Some(t) = self.krylov_tolerance
+            && !(t > 0.0 && t < 1.0)
+        {
+            return Err((
+                T,
+                "krylov_tolerance".into(),
+                format!("{t} must be in (0, 1)"),
+            ));
+        }
+        if (self.krylov_max_iterations.is_some() || self.krylov_tolerance.is_some())
+            && self.tangent != Some(TangentName::Krylov)
+        {
+            let k = if self.krylov_max_iterations.is_some() {
+                "krylov_max_iterations"
+            } else {
+                "krylov_tolerance"
+            };
+            return Err((T, k.into(), "applies only to tangent = \"krylov\"".into()));
+        }
         if let Some(s) = self.initial_step
             && !(s.is_finite() && s > 0.0 && s <= 1.0)
         {
@@ -464,7 +492,7 @@ impl SolverTable {
             return Err((T, "safety".into(), format!("{s} must be in (0, 1]")));
         }
         let explicit = self.stepper == StepperName::Explicit;
-        let statics: [(&str, bool); 13] = [
+        let statics: [(&str, bool); 15] = [
             ("ordering", self.ordering.is_some()),
             ("lu", self.lu.is_some()),
             ("jacobian", self.jacobian.is_some()),
@@ -473,6 +501,11 @@ impl SolverTable {
             ("linear", self.linear.is_some()),
             ("threads", self.threads.is_some()),
             ("tangent", self.tangent.is_some()),
+            (
+                "krylov_max_iterations",
+                self.krylov_max_iterations.is_some(),
+            ),
+            ("krylov_tolerance", self.krylov_tolerance.is_some()),
             ("tolerance", self.tolerance.is_some()),
             ("correction_tolerance", self.correction_tolerance.is_some()),
             ("max_iterations", self.max_iterations.is_some()),

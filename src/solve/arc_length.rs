@@ -89,8 +89,8 @@ use super::convergence::{DivergenceMonitor, IterationNorms, trial_residual};
 use super::driver::{StepReport, Stepper};
 use super::observe::{PhaseTimes, timed};
 use super::problem::StaticProblem;
-use super::sign::SignChoice;
 use super::sign::{self, SignInputs};
+use super::sign::{SignChoice, SignRule};
 use super::state::SolverState;
 use super::tangent::Tangent;
 use super::{Failure, SolveError, norm2, wdot};
@@ -322,7 +322,7 @@ impl ArcLength {
             )?;
             let scale = conv.residual_scale(lt.abs() * norm2(&self.tan.qhat), p.reaction_norm());
             let res_ok = conv.residual_ok(rn, scale);
-            if !res_ok && (refresh || self.options.tangent.refresh(self.tan.uses, rn, r_prev)) {
+            if !res_ok && (refresh || self.tan.wants_refresh(rn, r_prev)) {
                 self.tan.refresh(p, &self.ut, lt, times, k, it)?;
                 refresh = false;
             }
@@ -506,7 +506,9 @@ impl<P: StaticProblem> Stepper<P> for ArcLength {
         self.w.extend_from_slice(p.weights());
         self.q.clear();
         self.q.extend_from_slice(p.load_pattern());
-        self.tan.resize(n);
+        self.tan.prepare(n, self.options.tangent);
+        self.tan
+            .set_exact_sign(self.options.sign_rule == SignRule::DeterminantSign);
         for v in [
             &mut self.du,
             &mut self.centre,

@@ -379,6 +379,18 @@ where
         self.solver.solve_in_place(rhs).map_err(linsolve)
     }
 
+    /// The product with the CSC values of the last assembly (the solver keeps its own factors).
+    fn tangent_mul(&mut self, x: &[f64], y: &mut [f64]) -> Result<(), SolveError> {
+        let n = self.sys.n_unknowns();
+        if x.len() != n || y.len() != n {
+            return Err(SolveError::Problem {
+                reason: format!("tangent_mul: vectors must have {n} entries"),
+            });
+        }
+        self.sys.pattern().mul_vec(&self.values, x, y);
+        Ok(())
+    }
+
     fn reference_load(&self) -> &[f64] {
         &self.qhat
     }

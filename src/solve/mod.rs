@@ -17,8 +17,9 @@
 //!   ([`dissipation`], [`arc_length`]).
 //! - [`DisplacementControl`] (spec §5.8): fixed $\Delta\lambda$ per increment, Newton on $u$.
 //!
-//! Both use a [`TangentPolicy`]: full Newton (re-assemble every iteration) or modified Newton (reuse
-//! the factorization for up to $N$ iterations or until convergence slows). Convergence follows spec
+//! Both use a [`TangentPolicy`]: full Newton (re-assemble every iteration), modified Newton (reuse
+//! the factorization for up to $N$ iterations or until convergence slows), or Krylov Newton (exact
+//! tangent every iteration, GMRES preconditioned by a lagged factorization, see [`tangent`]). Convergence follows spec
 //! §5.6 ([`Convergence`]). The [`Driver`] owns the increment loop: cut-backs that restore the
 //! committed state exactly (problem snapshot and [`SolverState`] copy), retries with the opposite
 //! predictor sign before cutting (arc-length), termination (target control displacement, load drop
@@ -66,7 +67,7 @@ pub use observe::{AttemptFailure, CsvObserver, IncrementRecord, Observer, PhaseT
 pub use problem::{DeterminantSign, Measures, StaticProblem};
 pub use sign::{SignChoice, SignRule};
 pub use state::SolverState;
-pub use tangent::TangentPolicy;
+pub use tangent::{KrylovOptions, TangentPolicy};
 
 use thiserror::Error;
 

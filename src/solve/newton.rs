@@ -120,7 +120,7 @@ impl DisplacementControl {
             )?;
             let scale = conv.residual_scale(lt.abs() * norm2(&self.tan.qhat), p.reaction_norm());
             let res_ok = conv.residual_ok(rn, scale);
-            if !res_ok && (refresh || self.options.tangent.refresh(self.tan.uses, rn, r_prev)) {
+            if !res_ok && (refresh || self.tan.wants_refresh(rn, r_prev)) {
                 self.tan.refresh(p, &self.ut, lt, times, k, it)?;
                 refresh = false;
             }
@@ -193,7 +193,7 @@ impl<P: StaticProblem> Stepper<P> for DisplacementControl {
         let n = p.n_unknowns();
         self.w.clear();
         self.w.extend_from_slice(p.weights());
-        self.tan.resize(n);
+        self.tan.prepare(n, self.options.tangent);
         for v in [&mut self.du, &mut self.ut, &mut self.r, &mut self.corr] {
             v.clear();
             v.resize(n, 0.0);

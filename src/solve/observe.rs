@@ -26,6 +26,9 @@ pub struct PhaseTimes {
     pub factorizations: usize,
     pub solves: usize,
     pub commits: usize,
+    /// GMRES iterations of the Krylov tangent policy (each one product with $K_T$ and one
+    /// triangular solve with the lagged factorization; their time is in `solve`).
+    pub krylov_iterations: usize,
 }
 
 impl PhaseTimes {
@@ -47,6 +50,7 @@ impl PhaseTimes {
             factorizations: self.factorizations - earlier.factorizations,
             solves: self.solves - earlier.solves,
             commits: self.commits - earlier.commits,
+            krylov_iterations: self.krylov_iterations - earlier.krylov_iterations,
         }
     }
 }

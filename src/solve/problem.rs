@@ -76,6 +76,16 @@ pub trait StaticProblem {
     /// Overwrites `rhs` with $K_T^{-1}$`rhs` using the last factorization.
     fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), SolveError>;
 
+    /// $y=K_Tx$ with the last *assembled* tangent, which after an [`StaticProblem::assemble`]
+    /// without [`StaticProblem::factorize`] differs from the factorized one (the Krylov tangent
+    /// policy, [`super::TangentPolicy::Krylov`], relies on both being kept). Allocation-free.
+    /// Problems without the product keep the default, an error.
+    fn tangent_mul(&mut self, _x: &[f64], _y: &mut [f64]) -> Result<(), SolveError> {
+        Err(SolveError::Problem {
+            reason: "this problem has no tangent product K_T x (needed by tangent = krylov)".into(),
+        })
+    }
+
     /// Effective reference load $\hat q=-\partial R/\partial\lambda$ at the last assembly.
     fn reference_load(&self) -> &[f64];
 

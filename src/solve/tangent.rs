@@ -1,4 +1,5 @@
-//! Tangent policies: full Newton or modified Newton (spec §5.5, last sentence).
+//! Tangent policies: full Newton, modified Newton (spec §5.5, last sentence), or Newton with a
+//! lagged factorization as the preconditioner of a Krylov solve on the exact tangent.
 //!
 //! - [`TangentPolicy::Full`]: $K_T$ is re-assembled and re-factorized at every iterate (quadratic
 //!   convergence where the residual is smooth, one factorization per iteration).
@@ -7,16 +8,40 @@
 //!   the residual ratio $\|R_i\|/\|R_{i-1}\|$ exceeds `slow_ratio`. The tangent is always refreshed
 //!   at the start of an increment, so the predictor and the sign rule see the tangent of the
 //!   committed state.
+//! - [`TangentPolicy::Krylov`] (inexact Newton with a lagged preconditioner; PROPOSAL, the spec
+//!   names only full and modified Newton): $K_T(u_i)$ is assembled at every iterate as in full
+//!   Newton, but every system $K_T\,x=b$ — the correction $K_T\delta u=-R$ and, for the bordered
+//!   solves, $K_T\delta\bar u=\hat q$ — is solved by right-preconditioned GMRES
+//!   ([`crate::linalg::gmres`]) with $M=L_kU_k$, the last LU factorization (of an earlier tangent
+//!   $K_T(u_k)$), to $\|b-K_Tx\|_2\le$ `tolerance` $\|b\|_2$. $K_T$ is factorized again only when
+//!   (a) no factorization exists yet, (b) GMRES needs more than `max_iterations` iterations (the
+//!   lagged factors no longer approximate the tangent: the new factorization serves this solve
+//!   and the following ones), or, at the next assembly, (c) a GMRES solve needed more than half
+//!   of `max_iterations`, or (d) the Newton contraction is poor,
+//!   $\|R_i\|/\|R_{i-1}\|>$ `slow_ratio`. Because the Newton step is that of the
+//!   exact tangent up to the relative residual `tolerance`, the iterates stay close to full
+//!   Newton's (the forcing term $\eta=$ `tolerance` caps the per-iteration gain at $1/\eta$), and the
+//!   converged state satisfies the same residual test: the same equilibrium to the Newton
+//!   tolerance (checked in `tests/solve_krylov.rs`). $\delta\bar u$ starts from its previous
+//!   value (one extra product, no extra solve). The determinant sign is that of the last
+//!   factorization; a stepper that needs it ([`crate::solve::SignRule::DeterminantSign`]) asks
+//!   for a factorization at the start of each increment.
 //!
 //! With modified Newton the reference load $\hat q$ and the bordered solution $\delta\bar u=K_T^{-1}\hat q$
 //! are those of the reused factorization (they are consistent with it), so a reuse costs one
 //! residual evaluation and one solve.
+//!
+//! Counts ([`PhaseTimes`]): `factorizations`, `solves` (linear systems solved: a direct solve or
+//! one GMRES solve) and `krylov_iterations` (GMRES iterations, each one product with $K_T$ and one
+//! triangular solve with the lagged factors). GMRES time is part of the `solve` time.
 
 use super::observe::{PhaseTimes, timed};
 use super::problem::{DeterminantSign, StaticProblem};
 use super::{SolveError, check_finite};
+use crate::linalg::{Gmres, GmresOptions, KrylovOperator};
+use std::time::Instant;
 
-/// Full or modified Newton.
+/// Full, modified, or lagged-factorization Krylov Newton.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum TangentPolicy {
     /// Re-assemble and re-factorize at every iteration.
@@ -25,6 +50,37 @@ pub enum TangentPolicy {
     /// Reuse one factorization for up to `max_reuse` corrections or until the residual ratio
     /// exceeds `slow_ratio`.
     Modified { max_reuse: usize, slow_ratio: f64 },
+    /// Re-assemble at every iteration; solve with GMRES preconditioned by the last factorization;
+    /// refactorize when GMRES needs more than `max_iterations` iterations or the residual ratio
+    /// exceeds `slow_ratio`.
+    Krylov(KrylovOptions),
+}
+
+/// Options of [`TangentPolicy::Krylov`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KrylovOptions {
+    /// GMRES iterations after which the tangent is refactorized (also the restart length).
+    pub max_iterations: usize,
+    /// Relative residual $\|b-K_Tx\|_2/\|b\|_2$ of each linear solve (the forcing term).
+    pub tolerance: f64,
+    /// Refactorize at the next assembly when $\|R_i\|/\|R_{i-1}\|$ exceeds this.
+    pub slow_ratio: f64,
+}
+
+impl Default for KrylovOptions {
+    /// 10 iterations: on the 3D tangents measured (three-point bending, 6 mm particles) one
+    /// refactorization costs about as much as 10 GMRES iterations with the multifrontal factors
+    /// (the factorization runs at dense-kernel speed, the triangular solves at memory speed);
+    /// tolerance $10^{-4}$ (four digits per Newton step, as many as the default Newton
+    /// tolerances ask for in total, so a correction costs at most one extra Newton iteration over
+    /// full Newton); a refactorization when an iteration removes less than 10 % of the residual.
+    fn default() -> Self {
+        Self {
+            max_iterations: 10,
+            tolerance: 1e-4,
+            slow_ratio: 0.9,
+        }
+    }
 }
 
 impl TangentPolicy {
@@ -37,37 +93,68 @@ impl TangentPolicy {
         }
     }
 
+    /// The lagged-factorization Krylov policy with [`KrylovOptions::default`].
+    pub fn krylov() -> Self {
+        TangentPolicy::Krylov(KrylovOptions::default())
+    }
+
     /// Checks ranges; errors name the field.
     pub fn validate(&self) -> Result<(), SolveError> {
-        if let TangentPolicy::Modified {
-            max_reuse,
-            slow_ratio,
-        } = *self
-        {
-            if max_reuse == 0 {
-                return Err(SolveError::BadOption {
-                    name: "max_reuse",
-                    value: 0.0,
-                    reason: "must be >= 1",
-                });
+        match *self {
+            TangentPolicy::Full => {}
+            TangentPolicy::Modified {
+                max_reuse,
+                slow_ratio,
+            } => {
+                if max_reuse == 0 {
+                    return Err(SolveError::BadOption {
+                        name: "max_reuse",
+                        value: 0.0,
+                        reason: "must be >= 1",
+                    });
+                }
+                if !(slow_ratio > 0.0 && slow_ratio.is_finite()) {
+                    return Err(SolveError::BadOption {
+                        name: "slow_ratio",
+                        value: slow_ratio,
+                        reason: "must be finite and > 0",
+                    });
+                }
             }
-            if !(slow_ratio > 0.0 && slow_ratio.is_finite()) {
-                return Err(SolveError::BadOption {
-                    name: "slow_ratio",
-                    value: slow_ratio,
-                    reason: "must be finite and > 0",
-                });
+            TangentPolicy::Krylov(k) => {
+                if k.max_iterations == 0 {
+                    return Err(SolveError::BadOption {
+                        name: "krylov.max_iterations",
+                        value: 0.0,
+                        reason: "must be >= 1",
+                    });
+                }
+                if !(k.tolerance > 0.0 && k.tolerance < 1.0) {
+                    return Err(SolveError::BadOption {
+                        name: "krylov.tolerance",
+                        value: k.tolerance,
+                        reason: "must be in (0, 1)",
+                    });
+                }
+                if !(k.slow_ratio > 0.0 && k.slow_ratio.is_finite()) {
+                    return Err(SolveError::BadOption {
+                        name: "krylov.slow_ratio",
+                        value: k.slow_ratio,
+                        reason: "must be finite and > 0",
+                    });
+                }
             }
         }
         Ok(())
     }
 
-    /// Whether the tangent must be refreshed before the next correction, given how many
-    /// corrections the current factorization has already produced and the last two residual norms.
+    /// Whether the tangent must be refreshed (re-assembled) before the next correction, given how
+    /// many corrections the current factorization has already produced and the last two residual
+    /// norms.
     #[inline]
     pub fn refresh(&self, uses: usize, r: f64, r_prev: Option<f64>) -> bool {
         match *self {
-            TangentPolicy::Full => true,
+            TangentPolicy::Full | TangentPolicy::Krylov(_) => true,
             TangentPolicy::Modified {
                 max_reuse,
                 slow_ratio,
@@ -80,29 +167,107 @@ impl TangentPolicy {
         match self {
             TangentPolicy::Full => "full-newton",
             TangentPolicy::Modified { .. } => "modified-newton",
+            TangentPolicy::Krylov(_) => "krylov-newton",
         }
     }
 }
 
+/// The problem seen as the GMRES operator: $K_T$ (last assembly) and the last factorization.
+struct Lagged<'a, P: StaticProblem>(&'a mut P);
+
+impl<P: StaticProblem> KrylovOperator for Lagged<'_, P> {
+    type Error = SolveError;
+    fn apply(&mut self, x: &[f64], y: &mut [f64]) -> Result<(), SolveError> {
+        self.0.tangent_mul(x, y)
+    }
+    fn precondition(&mut self, v: &mut [f64]) -> Result<(), SolveError> {
+        self.0.solve_in_place(v)
+    }
+}
+
 /// The current factorization's companions: $\hat q$, $\delta\bar u=K_T^{-1}\hat q$, the determinant
-/// sign and how many corrections it has produced. Work vectors are sized once.
+/// sign and how many corrections it has produced; for the Krylov policy the GMRES work space and
+/// the state of the lagged factorization. Work vectors are sized once.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Tangent {
     pub qhat: Vec<f64>,
     pub du_bar: Vec<f64>,
     pub det: Option<DeterminantSign>,
     pub uses: usize,
+    policy: TangentPolicy,
+    /// A factorization (of this or an earlier tangent) is available.
+    factored: bool,
+    /// The factorization is of the last assembled tangent.
+    current: bool,
+    /// Factorize at the next assembly (poor contraction).
+    force: bool,
+    /// Factorize at every increment start (the determinant-sign rule needs the current sign).
+    exact_sign: bool,
+    gmres: Gmres,
+    rhs: Vec<f64>,
+    /// (increment, iteration) of the last refresh, to locate errors of later solves.
+    at: (usize, usize),
 }
 
 impl Tangent {
-    pub fn resize(&mut self, n: usize) {
+    /// Sizes the work vectors for `n` unknowns and the policy's needs.
+    pub fn prepare(&mut self, n: usize, policy: TangentPolicy) {
         self.qhat.resize(n, 0.0);
         self.du_bar.resize(n, 0.0);
         self.det = None;
         self.uses = 0;
+        self.policy = policy;
+        self.factored = false;
+        self.current = false;
+        self.force = false;
+        if let TangentPolicy::Krylov(k) = policy {
+            self.gmres.resize(n, k.max_iterations);
+            self.rhs.resize(n, 0.0);
+        } else {
+            self.gmres.resize(0, 1);
+        }
     }
 
-    /// Assembles and factorizes $K_T(u,\lambda)$, copies $\hat q$ and solves $\delta\bar u$.
+    /// With the Krylov policy: factorize at every increment start so that [`Tangent::det`] is the
+    /// current tangent's (the determinant-sign rule).
+    pub fn set_exact_sign(&mut self, on: bool) {
+        self.exact_sign = on;
+    }
+
+    /// Whether the tangent must be refreshed before the next correction (see
+    /// [`TangentPolicy::refresh`]); with the Krylov policy a poor contraction also asks for a
+    /// factorization at that refresh.
+    pub fn wants_refresh(&mut self, r: f64, r_prev: Option<f64>) -> bool {
+        if let TangentPolicy::Krylov(k) = self.policy
+            && r_prev.is_some_and(|p| p > 0.0 && r / p > k.slow_ratio)
+        {
+            self.force = true;
+        }
+        self.policy.refresh(self.uses, r, r_prev)
+    }
+
+    fn factorize<P: StaticProblem>(
+        &mut self,
+        p: &mut P,
+        times: &mut PhaseTimes,
+        increment: usize,
+        iteration: usize,
+    ) -> Result<(), SolveError> {
+        self.factored = false;
+        self.current = false;
+        timed(&mut times.factorization, &mut times.factorizations, || {
+            p.factorize()
+        })
+        .map_err(|e| e.located(increment, iteration))?;
+        self.det = p.determinant_sign();
+        self.factored = true;
+        self.current = true;
+        self.force = false;
+        Ok(())
+    }
+
+    /// Assembles $K_T(u,\lambda)$, copies $\hat q$, factorizes (Krylov policy: only when due) and
+    /// solves $\delta\bar u$. `iteration` 0 is the start of an increment.
     pub fn refresh<P: StaticProblem>(
         &mut self,
         p: &mut P,
@@ -117,29 +282,100 @@ impl Tangent {
         })?;
         self.qhat.copy_from_slice(p.reference_load());
         check_finite("reference load", &self.qhat)?;
-        timed(&mut times.factorization, &mut times.factorizations, || {
-            p.factorize()
-        })
-        .map_err(|e| e.located(increment, iteration))?;
-        self.det = p.determinant_sign();
-        self.du_bar.copy_from_slice(&self.qhat);
-        self.solve(p, None, times)?;
         self.uses = 0;
-        Ok(())
+        self.at = (increment, iteration);
+        let lag = matches!(self.policy, TangentPolicy::Krylov(_))
+            && self.factored
+            && !self.force
+            && !(self.exact_sign && iteration == 0);
+        if lag {
+            self.current = false;
+            // δū from its previous value: the lagged factors' solution of the previous q̂
+            self.rhs.copy_from_slice(&self.qhat);
+            let mut x = std::mem::take(&mut self.du_bar);
+            let r = self.krylov(p, &mut x, times, increment, iteration);
+            self.du_bar = x;
+            return r.and_then(|()| check_finite("bordered solve (K^-1 q_hat)", &self.du_bar));
+        }
+        self.factorize(p, times, increment, iteration)?;
+        self.du_bar.copy_from_slice(&self.qhat);
+        self.solve(p, None, times)
     }
 
-    /// Solves with the current factorization: `rhs` if given, else $\delta\bar u$ in place.
+    /// GMRES on $K_T x=$ `self.rhs` from the guess in `x`; on too many iterations, a
+    /// factorization of $K_T$ and a direct solve.
+    fn krylov<P: StaticProblem>(
+        &mut self,
+        p: &mut P,
+        x: &mut [f64],
+        times: &mut PhaseTimes,
+        increment: usize,
+        iteration: usize,
+    ) -> Result<(), SolveError> {
+        let TangentPolicy::Krylov(k) = self.policy else {
+            unreachable!("krylov solve under another policy")
+        };
+        let opts = GmresOptions {
+            restart: k.max_iterations,
+            max_iterations: k.max_iterations,
+            tolerance: k.tolerance,
+        };
+        let t = Instant::now();
+        let rep = self.gmres.solve(&mut Lagged(p), &self.rhs, x, &opts);
+        times.solve += t.elapsed().as_secs_f64();
+        times.solves += 1;
+        let rep = rep?;
+        times.krylov_iterations += rep.iterations;
+        if rep.converged {
+            // more than half the cap: the next solve would likely exceed it
+            if 2 * rep.iterations > k.max_iterations {
+                self.force = true;
+            }
+            return Ok(());
+        }
+        // the lagged factors no longer precondition well: factorize the current tangent
+        self.factorize(p, times, increment, iteration)?;
+        x.copy_from_slice(&self.rhs);
+        timed(&mut times.solve, &mut times.solves, || p.solve_in_place(x))
+    }
+
+    /// Solves with the current tangent: `rhs` if given, else $\delta\bar u$ in place (direct with
+    /// the factorization, or GMRES from zero when it is lagged).
     pub fn solve<P: StaticProblem>(
         &mut self,
         p: &mut P,
         rhs: Option<&mut [f64]>,
         times: &mut PhaseTimes,
     ) -> Result<(), SolveError> {
-        let (what, v) = match rhs {
-            Some(r) => ("tangent solve", r),
-            None => ("bordered solve (K^-1 q_hat)", self.du_bar.as_mut_slice()),
-        };
-        timed(&mut times.solve, &mut times.solves, || p.solve_in_place(v))?;
-        check_finite(what, v)
+        let lagged =
+            matches!(self.policy, TangentPolicy::Krylov(_)) && self.factored && !self.current;
+        let (k, it) = self.at;
+        match rhs {
+            Some(v) => {
+                if lagged {
+                    self.rhs.copy_from_slice(v);
+                    v.fill(0.0);
+                    self.krylov(p, v, times, k, it)?;
+                } else {
+                    timed(&mut times.solve, &mut times.solves, || p.solve_in_place(v))?;
+                }
+                check_finite("tangent solve", v)
+            }
+            None => {
+                let mut v = std::mem::take(&mut self.du_bar);
+                let r = if lagged {
+                    self.rhs.copy_from_slice(&v);
+                    v.fill(0.0);
+                    self.krylov(p, &mut v, times, k, it)
+                } else {
+                    timed(&mut times.solve, &mut times.solves, || {
+                        p.solve_in_place(&mut v)
+                    })
+                };
+                self.du_bar = v;
+                r?;
+                check_finite("bordered solve (K^-1 q_hat)", &self.du_bar)
+            }
+        }
     }
 }

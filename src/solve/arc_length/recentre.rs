@@ -52,7 +52,7 @@ impl ArcLength {
             let scale =
                 conv.residual_scale(st.lambda.abs() * norm2(&self.tan.qhat), p.reaction_norm());
             let done = conv.residual_ok(rn, scale);
-            if done || self.options.tangent.refresh(self.tan.uses, rn, r_prev) {
+            if done || self.tan.wants_refresh(rn, r_prev) {
                 self.tan.refresh(p, &self.ut, st.lambda, times, k, it)?;
             }
             if done {
