@@ -184,24 +184,35 @@ fn determinant_sign_matches_dense_lu_for_every_ordering() {
         seen[(sd < 0) as usize] = true;
         for ordering in ORDERINGS {
             for kind in [LuKind::Simplicial, LuKind::Multifrontal] {
-                let mut lu = FaerLu::new(FaerLuOptions {
-                    ordering,
-                    kind,
-                    ..Default::default()
-                });
-                lu.analyze(&p).unwrap();
-                match lu.factorize(&a) {
-                    Ok(()) => {}
-                    // restricted pivoting may refuse a shifted (strongly indefinite) matrix; it
-                    // must then say so, never report a wrong sign
-                    Err(LinearSolveError::Unstable { .. }) if kind == LuKind::Multifrontal => {
-                        eprintln!("{ordering:?}/{kind:?}: shift {frac}: unstable, refused");
-                        continue;
+                // restricted pivoting may refuse a shifted (strongly indefinite) matrix; it must
+                // then say so (no fallback), never report a wrong sign; the simplicial fallback
+                // then reports the dense LU's sign
+                for fallback in [None, Some(LuKind::Simplicial)] {
+                    let mut lu = FaerLu::new(FaerLuOptions {
+                        ordering,
+                        kind,
+                        fallback,
+                        ..Default::default()
+                    });
+                    lu.analyze(&p).unwrap();
+                    match lu.factorize(&a) {
+                        Ok(()) => {}
+                        Err(LinearSolveError::Unstable { .. })
+                            if kind == LuKind::Multifrontal && fallback.is_none() =>
+                        {
+                            eprintln!("{ordering:?}/{kind:?}: shift {frac}: unstable, refused");
+                            continue;
+                        }
+                        Err(e) => panic!("{ordering:?}/{kind:?}, shift {frac}: {e}"),
                     }
-                    Err(e) => panic!("{ordering:?}/{kind:?}, shift {frac}: {e}"),
+                    let (ss, _) = lu.determinant_sign().unwrap();
+                    assert_eq!(
+                        ss,
+                        sd,
+                        "{ordering:?}/{kind:?}, shift {frac}, fallback {fallback:?} (used: {})",
+                        lu.used_fallback()
+                    );
                 }
-                let (ss, _) = lu.determinant_sign().unwrap();
-                assert_eq!(ss, sd, "{ordering:?}/{kind:?}, shift {frac}");
             }
         }
     }
@@ -217,6 +228,93 @@ fn determinant_sign_matches_dense_lu_for_every_ordering() {
         },
     );
     assert_eq!(lu.determinant_sign(), None);
+}
+
+/// A failed multifrontal factorization is redone by the partial-pivoting fallback: the solve
+/// then matches the dense LU to round-off, the next stable factorization is the multifrontal one
+/// again, and without a fallback the error is returned. The matrix: the tangent with the diagonal
+/// block of the first eliminated DOFs (whole nodes, enough to cover the first leaf supernode) set
+/// to zero: nonsingular through their coupling to the other DOFs (the dense LU factors it), but
+/// the leaf's block has no pivot, which only pivoting outside the block finds.
+#[test]
+fn unstable_multifrontal_falls_back_to_partial_pivoting() {
+    let (p, v) = tangent([3, 3, 2]);
+    let mut unstable = 0;
+    for ordering in ORDERINGS {
+        let opts = FaerLuOptions {
+            ordering,
+            kind: LuKind::Multifrontal,
+            ..Default::default()
+        };
+        let mut bare = FaerLu::new(FaerLuOptions {
+            fallback: None,
+            ..opts
+        });
+        bare.analyze(&p).unwrap();
+        // the smallest leading block (whole nodes) whose zeroing the multifrontal LU cannot
+        // pivot around while the matrix stays nonsingular
+        let mut found = None;
+        for k in [6, 12, 18, 24, 36, 48] {
+            let first: Vec<usize> = bare.column_ordering()[..k].to_vec();
+            let mut a = v.clone();
+            for &j in &first {
+                for s in p.col_ptr()[j]..p.col_ptr()[j + 1] {
+                    if first.contains(&p.row_idx()[s]) {
+                        a[s] = 0.0;
+                    }
+                }
+            }
+            let mut dense = DenseLu::new();
+            dense.analyze(&p).unwrap();
+            if dense.factorize(&a).is_err() {
+                continue;
+            }
+            let r = bare.factorize(&a);
+            eprintln!("{ordering:?}: zero leading {k}×{k} block: without fallback {r:?}");
+            if matches!(
+                r,
+                Err(LinearSolveError::Unstable { .. } | LinearSolveError::Singular { .. })
+            ) {
+                found = Some((a, dense.determinant_sign().unwrap().0));
+                break;
+            }
+        }
+        let Some((a, sd)) = found else {
+            continue;
+        };
+        unstable += 1;
+        for fallback in [LuKind::Auto, LuKind::Simplicial] {
+            let mut lu = FaerLu::new(FaerLuOptions {
+                fallback: Some(fallback),
+                ..opts
+            });
+            lu.analyze(&p).unwrap();
+            lu.factorize(&a).unwrap();
+            assert!(lu.used_fallback() && lu.fallbacks() == 1);
+            // the simplicial fallback keeps the determinant sign, faer's COLAMD LU has none
+            match fallback {
+                LuKind::Simplicial => assert_eq!(lu.determinant_sign().unwrap().0, sd),
+                _ => assert_eq!(lu.determinant_sign(), None),
+            }
+            let b = rhs(p.n());
+            let mut x = b.clone();
+            lu.solve_in_place(&mut x).unwrap();
+            // partial pivoting is backward stable: residual at round-off
+            let rr = relative_residual(&p, &a, &x, &b);
+            assert!(rr < 1e-10, "{ordering:?}/{fallback:?}: {rr:e}");
+            // back to the multifrontal LU on a matrix it factors stably
+            lu.factorize(&v).unwrap();
+            assert!(!lu.used_fallback(), "{ordering:?}: still on the fallback");
+            let mut y = b.clone();
+            lu.solve_in_place(&mut y).unwrap();
+            let rr = relative_residual(&p, &v, &y, &b);
+            assert!(rr < 1e-10, "{ordering:?}: {rr:e}");
+        }
+    }
+    assert!(
+        unstable > 0,
+        "no ordering made the multifrontal LU unstable"
+    );
 }
 
 #[test]

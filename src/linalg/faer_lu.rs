@@ -50,6 +50,16 @@
 //! `max_backward_error`, else [`LinearSolveError::Unstable`] (restricted pivoting was not enough).
 //! The probe costs one solve and one product with $A$ (a few per cent of a numeric
 //! factorization).
+//!
+//! Fallback (`FaerLuOptions::fallback`): a multifrontal factorization that is unstable, or
+//! singular or nearly so (with pivots restricted to a block, a zero pivot does not mean that $A$
+//! is singular), is redone by a second, partial-pivoting LU of the same matrix, whose verdict
+//! then stands (a singular $A$ costs one extra factorization), analysed on first use and kept (its later
+//! refactorizations reuse that analysis), which then serves the solves until the next
+//! factorization; the next factorization tries the multifrontal LU again. `Auto` (the default)
+//! is faer's COLAMD LU — the fastest partial-pivoting variant on these tangents, but without a
+//! determinant sign for that factorization; `Simplicial` keeps the ordering and the sign (slower
+//! on large tangents); `None` returns the error. [`FaerLu::fallbacks`] counts them.
 
 use super::multifrontal::Multifrontal;
 use super::ordering::{self, FactorCounts, LuOrdering};
@@ -96,6 +106,11 @@ pub struct FaerLuOptions {
     /// of the probe solve for the restricted-pivoting [`LuKind::Multifrontal`]; above it the
     /// factorization is reported as [`LinearSolveError::Unstable`].
     pub max_backward_error: f64,
+    /// What a [`LuKind::Multifrontal`] factorization that is [`LinearSolveError::Unstable`] (or
+    /// singular: restricted pivoting may miss the pivot) is redone with (partial pivoting): `Some(LuKind::Simplicial)` on the same ordering (keeps the
+    /// determinant sign), `Some(LuKind::Auto | LuKind::Supernodal)` faer's COLAMD LU (faster, no
+    /// determinant sign), `None` to return the error.
+    pub fallback: Option<LuKind>,
 }
 
 impl Default for FaerLuOptions {
@@ -109,6 +124,7 @@ impl Default for FaerLuOptions {
             singular_rcond: f64::EPSILON,
             // a backward-stable LU reaches a few hundred ε; 1e-10 flags pivot growth of ~1e5
             max_backward_error: 1e-10,
+            fallback: Some(LuKind::Auto),
         }
     }
 }
@@ -162,6 +178,11 @@ pub struct FaerLu {
     col_parity: i8,
     visited: Vec<bool>,
     det: Option<(i8, usize)>,
+    /// The partial-pivoting LU that takes over an unstable multifrontal factorization (analysed on
+    /// first use), and whether it holds the current factors.
+    fallback: Option<Box<FaerLu>>,
+    on_fallback: bool,
+    fallbacks: usize,
 }
 
 /// Parity (+1 even, −1 odd) of a permutation given by its forward array; `visited` is scratch.
@@ -291,7 +312,48 @@ impl FaerLu {
             col_parity: 1,
             visited: Vec::new(),
             det: None,
+            fallback: None,
+            on_fallback: false,
+            fallbacks: 0,
         }
+    }
+
+    /// Factorizations that the fallback LU redid (unstable multifrontal factorizations).
+    pub fn fallbacks(&self) -> usize {
+        self.fallbacks
+    }
+
+    /// Whether the last successful factorization is the fallback's.
+    pub fn used_fallback(&self) -> bool {
+        self.factored && self.on_fallback
+    }
+
+    /// Redoes an unstable multifrontal factorization with the fallback LU.
+    fn factorize_fallback(&mut self, values: &[f64], kind: LuKind) -> Result<(), LinearSolveError> {
+        if self.fallback.is_none() {
+            let (ordering, kind) = match kind {
+                LuKind::Simplicial => (self.opts.ordering, LuKind::Simplicial),
+                // faer's COLAMD path: the fastest partial-pivoting LU measured on these tangents
+                _ => (LuOrdering::Colamd, LuKind::Auto),
+            };
+            let mut lu = FaerLu::new(FaerLuOptions {
+                kind,
+                ordering,
+                fallback: None,
+                ..self.opts
+            });
+            let pattern = SparsityPattern::new(self.n, self.col_ptr.clone(), self.row_idx.clone())
+                .map_err(backend)?;
+            lu.analyze(&pattern)?;
+            self.fallback = Some(Box::new(lu));
+        }
+        let lu = self.fallback.as_mut().expect("created above");
+        lu.factorize(values)?;
+        self.det = lu.det;
+        self.on_fallback = true;
+        self.fallbacks += 1;
+        self.factored = true;
+        Ok(())
     }
 
     /// Whether the low-level simplicial path (factors kept, determinant sign known) is used.
@@ -616,6 +678,50 @@ impl LinearSolver for FaerLu {
     }
 
     fn factorize(&mut self, values: &[f64]) -> Result<(), LinearSolveError> {
+        self.on_fallback = false;
+        match self.factorize_own(values) {
+            // restricted pivoting: a zero or tiny pivot inside a block says nothing about A
+            Err(
+                LinearSolveError::Unstable { .. }
+                | LinearSolveError::Singular { .. }
+                | LinearSolveError::NearlySingular { .. },
+            ) if self.path == Path::Multifrontal && self.opts.fallback.is_some() => {
+                let kind = self.opts.fallback.expect("checked");
+                self.factorize_fallback(values, kind)
+            }
+            r => r,
+        }
+    }
+
+    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
+        if !self.factored {
+            return Err(LinearSolveError::Order(
+                "solve before a successful factorize",
+            ));
+        }
+        if rhs.len() != self.n {
+            return Err(LinearSolveError::Dimension {
+                what: "right-hand side",
+                expected: self.n,
+                got: rhs.len(),
+            });
+        }
+        check_finite("right-hand side", rhs)?;
+        if self.on_fallback {
+            self.fallback.as_mut().expect("factored").solve_raw(rhs);
+        } else {
+            self.solve_raw(rhs);
+        }
+        if let Some(step) = rhs.iter().position(|x| !x.is_finite()) {
+            return Err(LinearSolveError::Singular { step });
+        }
+        Ok(())
+    }
+}
+
+impl FaerLu {
+    /// The factorization of the analysed kind and path (no fallback).
+    fn factorize_own(&mut self, values: &[f64]) -> Result<(), LinearSolveError> {
         self.factored = false;
         if self.col_fwd.len() != self.n || (self.n > 0 && self.row_fwd.len() != self.n) {
             return Err(LinearSolveError::Order("factorize before analyze"));
@@ -762,27 +868,6 @@ impl LinearSolver for FaerLu {
             }
         }
         self.factored = true;
-        Ok(())
-    }
-
-    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), LinearSolveError> {
-        if !self.factored {
-            return Err(LinearSolveError::Order(
-                "solve before a successful factorize",
-            ));
-        }
-        if rhs.len() != self.n {
-            return Err(LinearSolveError::Dimension {
-                what: "right-hand side",
-                expected: self.n,
-                got: rhs.len(),
-            });
-        }
-        check_finite("right-hand side", rhs)?;
-        self.solve_raw(rhs);
-        if let Some(step) = rhs.iter().position(|x| !x.is_finite()) {
-            return Err(LinearSolveError::Singular { step });
-        }
         Ok(())
     }
 }
