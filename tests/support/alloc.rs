@@ -39,3 +39,9 @@ pub fn count_allocs<R>(f: impl FnOnce() -> R) -> (R, usize) {
     COUNTING.with(|c| c.set(false));
     (r, COUNT.with(|c| c.get()))
 }
+
+/// Allocations this thread made so far inside the current [`count_allocs`] (0 outside one).
+#[allow(dead_code)]
+pub fn allocations_so_far() -> usize {
+    COUNT.with(|c| c.get())
+}
