@@ -15,6 +15,8 @@ pub struct DenseLu {
     /// Row interchanges of the last factorization (parity of the permutation).
     swaps: usize,
     factored: bool,
+    /// Solve scratch (sized in `analyze`: a solve allocates nothing).
+    y: Vec<f64>,
 }
 
 impl DenseLu {
@@ -50,6 +52,7 @@ impl LinearSolver for DenseLu {
         self.pattern = Some(pattern.clone());
         self.lu = vec![0.0; self.n * self.n];
         self.perm = (0..self.n).collect();
+        self.y = vec![0.0; self.n];
         self.factored = false;
         Ok(())
     }
@@ -126,7 +129,10 @@ impl LinearSolver for DenseLu {
             });
         }
         check_finite("right-hand side", rhs)?;
-        let mut y: Vec<f64> = self.perm.iter().map(|&p| rhs[p]).collect();
+        let mut y = std::mem::take(&mut self.y);
+        for (y, &p) in y.iter_mut().zip(&self.perm) {
+            *y = rhs[p];
+        }
         for i in 0..n {
             let s: f64 = (0..i).map(|j| self.lu[i * n + j] * y[j]).sum();
             y[i] -= s;
@@ -136,6 +142,7 @@ impl LinearSolver for DenseLu {
             y[i] = (y[i] - s) / self.lu[i * n + i];
         }
         rhs.copy_from_slice(&y);
+        self.y = y;
         Ok(())
     }
 }
