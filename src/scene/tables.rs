@@ -233,13 +233,15 @@ pub enum LinearName {
     DenseLu,
 }
 
-/// Fill-reducing orderings of the sparse LU.
+/// Fill-reducing orderings of the sparse LU. Default: nested dissection (with the multifrontal LU
+/// 3.6× less factorization time than COLAMD with faer's LU on `three_point_bending_small`, same
+/// response); COLAMD stays selectable.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum OrderingName {
-    #[default]
     Colamd,
     Amd,
+    #[default]
     NestedDissection,
 }
 
@@ -248,11 +250,12 @@ pub enum OrderingName {
 #[serde(rename_all = "snake_case")]
 pub enum LuKindName {
     /// faer's choice (simplicial or supernodal, partial pivoting).
-    #[default]
     Auto,
     Simplicial,
     Supernodal,
-    /// Multifrontal LU with pivoting inside supernodes (for symmetric orderings).
+    /// Multifrontal LU with pivoting inside supernodes (for symmetric orderings; the default,
+    /// with faer's partial-pivoting LU as the fallback of an unstable factorization).
+    #[default]
     Multifrontal,
 }
 
@@ -302,10 +305,10 @@ pub struct SolverTable {
     pub coloring: Option<ColoringName>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub linear: Option<LinearName>,
-    /// Fill-reducing ordering of `faer_lu` (default colamd).
+    /// Fill-reducing ordering of `faer_lu` (default nested_dissection).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ordering: Option<OrderingName>,
-    /// Variant of `faer_lu` (default auto).
+    /// Variant of `faer_lu` (default multifrontal).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lu: Option<LuKindName>,
     /// Threads of the numeric factorization.
