@@ -315,3 +315,50 @@ fn three_point_bending_quick_scene_same_curve_under_krylov() {
     assert!(sum(&kry, ki) > 0.0);
     assert!(sum(&kry, fi) < sum(&full, fi));
 }
+
+#[test]
+fn krylov_keys_are_range_checked_and_named() {
+    for (sets, needle) in [
+        (
+            &["solver.krylov_tolerance=0.5"][..],
+            "applies only to tangent = \"krylov\"",
+        ),
+        (
+            &["solver.tangent=krylov", "solver.krylov_tolerance=2"][..],
+            "must be in (0, 1)",
+        ),
+        (
+            &["solver.tangent=krylov", "solver.krylov_max_iterations=0"][..],
+            "must be ≥ 1",
+        ),
+    ] {
+        let out = tmp("bad");
+        let mut args = vec![
+            "run",
+            "three_point_bending_quick",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let o = Command::new(env!("CARGO_BIN_EXE_ldpm"))
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{sets:?}: {err}");
+        let key = sets.last().unwrap().split('=').next().unwrap();
+        assert!(err.contains(key) && err.contains(needle), "{sets:?}: {err}");
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    assert!(
+        TangentPolicy::Krylov(KrylovOptions {
+            tolerance: 0.0,
+            ..Default::default()
+        })
+        .validate()
+        .is_err()
+    );
+}
