@@ -194,13 +194,12 @@ fn arc_length_bending_peak_matches_full_newton() {
             tangent,
             ..Default::default()
         });
-        let rep = driver(Termination {
+        driver(Termination {
             load_drop: Some(0.8),
             max_increments: 400,
             ..Default::default()
         })
-        .run(&mut p, &mut al, &mut st, &mut []);
-        rep
+        .run(&mut p, &mut al, &mut st, &mut [])
     };
     let full = run(TangentPolicy::Full);
     let kry = run(TangentPolicy::krylov());
