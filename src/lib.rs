@@ -46,6 +46,7 @@ pub mod io;
 pub mod jacobian;
 pub mod kinematics;
 pub mod lattice;
+pub mod limits;
 pub mod linalg;
 pub mod material;
 pub mod mesh;

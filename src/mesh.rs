@@ -170,7 +170,8 @@ fn io_err(f: &Path, e: std::io::Error) -> MeshError {
 
 fn read_table(path: &Path, header: &[&str]) -> Result<Vec<(usize, Vec<String>)>, MeshError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| io_err(path, e))?;
+    let text = crate::io::bounded::read_to_string(path, crate::io::bounded::Limit::Mesh)
+        .map_err(|e| io_err(path, e.into()))?;
     let mut lines = text
         .lines()
         .enumerate()

@@ -44,6 +44,9 @@ pub struct GeometrySpec {
     pub boundary_spacing: Option<f64>,
     /// Draws per particle before placement stops.
     pub max_trials: u64,
+    /// Largest estimated memory, GB ([`crate::limits`]); [`generate`] refuses a larger specimen
+    /// before drawing a particle.
+    pub max_memory_gb: f64,
 }
 
 impl GeometrySpec {
@@ -55,6 +58,7 @@ impl GeometrySpec {
             aggregate,
             boundary_spacing: None,
             max_trials: 100_000,
+            max_memory_gb: crate::limits::DEFAULT_MAX_MEMORY_GB,
         }
     }
 
@@ -132,6 +136,13 @@ pub fn generate(spec: &GeometrySpec, seed: u64) -> Result<Generated, GeometryErr
             reason: "must be ≥ 1".into(),
         });
     }
+    crate::limits::SizeEstimate::of_specimen(&spec.specimen, &f, va, h, false)
+        .check(spec.max_memory_gb)
+        .map_err(|reason| GeometryError::BadParameter {
+            name: "max_memory_gb",
+            value: spec.max_memory_gb,
+            reason,
+        })?;
     let solid = spec.specimen.solid(h);
     let (lo, hi) = solid.bounds();
     let min_extent = (0..3).map(|k| hi[k] - lo[k]).fold(f64::INFINITY, f64::min);

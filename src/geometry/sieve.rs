@@ -37,7 +37,7 @@ pub struct Fuller {
 }
 
 impl Fuller {
-    /// Validated constructor: $0<d_0\le d_a$, $0<n_F<3$.
+    /// Validated constructor: $0<d_0<d_a$, $0.1\le n_F\le 1.5$.
     pub fn new(d0: f64, da: f64, n: f64) -> Result<Self, GeometryError> {
         let bad = |name, value, reason: &str| GeometryError::BadParameter {
             name,
@@ -47,11 +47,25 @@ impl Fuller {
         if !(d0.is_finite() && d0 > 0.0) {
             return Err(bad("d0", d0, "must be finite and > 0"));
         }
-        if !(da.is_finite() && da >= d0) {
-            return Err(bad("da", da, "must be finite and ≥ d0"));
+        // da = d0 would leave no simulated share of the sieve curve, 1 − (d0/da)^n = 0, and the
+        // achieved aggregate fraction would be 0/0.
+        if !(da.is_finite() && da > d0) {
+            return Err(bad(
+                "da",
+                da,
+                "must be finite and > d0 (the simulated sizes [d0, da] must not be empty)",
+            ));
         }
-        if !(n.is_finite() && n > 0.0 && n < 3.0) {
-            return Err(bad("fuller_n", n, "must lie in (0, 3)"));
+        // The formulas hold for 0 < n < 3; the sieve curves of concrete aggregates have n from about
+        // 0.3 to 0.7 (Fuller–Thompson 0.5, Talbot's curves 0.3–0.6), so [0.1, 1.5] leaves room for
+        // any grading and refuses values that only a typing slip produces (n → 0 simulates no
+        // aggregate at all).
+        if !(n.is_finite() && (0.1..=1.5).contains(&n)) {
+            return Err(bad(
+                "fuller_n",
+                n,
+                "must lie in [0.1, 1.5] (concrete sieve curves: 0.3 to 0.7)",
+            ));
         }
         Ok(Self { d0, da, n })
     }

@@ -4,6 +4,7 @@
 //! files, read and written ([`workbench`]).
 
 pub mod atomic;
+pub mod bounded;
 pub mod plot;
 pub mod response;
 pub mod series;

@@ -3,7 +3,7 @@
 
 use crate::assembly::SparsityPattern;
 use crate::error::ModelError;
-use std::io::{BufRead, Write};
+use std::io::Write;
 use std::path::Path;
 
 fn io_err(file: &Path, e: impl std::fmt::Display) -> ModelError {
@@ -38,14 +38,21 @@ pub fn write_matrix_market(
 
 /// Reads a square `coordinate real general` Matrix Market file into a CSC pattern and values
 /// (duplicate entries are summed). Errors name the file, the line and the reason.
+///
+/// The file is read through [`crate::io::bounded`] (8 GiB at most, streams 16 MiB), and the size
+/// line is checked against the file before anything is allocated from it: an entry line takes at
+/// least 6 bytes (`1 1 0` and a newline), so `nnz` may not exceed the bytes left / 6, and `n` may not
+/// exceed `nnz` (a square matrix with fewer entries than rows has an empty row or column: it is
+/// structurally singular, never a tangent).
 pub fn read_matrix_market(path: &Path) -> Result<(SparsityPattern, Vec<f64>), ModelError> {
-    let f = std::fs::File::open(path).map_err(|e| io_err(path, e))?;
-    let mut lines = std::io::BufReader::new(f).lines().enumerate();
+    let text = crate::io::bounded::read_to_string(path, crate::io::bounded::Limit::Mesh)
+        .map_err(|e| io_err(path, e))?;
+    let mut lines = text.lines().enumerate();
     let bad = |line: usize, reason: &str| {
         ModelError::Pattern(format!("{}: line {}: {reason}", path.display(), line + 1))
     };
     let (_, header) = lines.next().ok_or_else(|| bad(0, "empty file"))?;
-    let header = header.map_err(|e| io_err(path, e))?.to_lowercase();
+    let header = header.to_lowercase();
     if !header.starts_with("%%matrixmarket matrix coordinate real general") {
         return Err(bad(
             0,
@@ -54,8 +61,9 @@ pub fn read_matrix_market(path: &Path) -> Result<(SparsityPattern, Vec<f64>), Mo
     }
     let mut size: Option<(usize, usize)> = None;
     let mut triplets: Vec<(usize, usize, f64)> = Vec::new();
+    let mut offset = header.len() + 1;
     for (i, line) in lines {
-        let line = line.map_err(|e| io_err(path, e))?;
+        offset += line.len() + 1;
         let t = line.trim();
         if t.is_empty() || t.starts_with('%') {
             continue;
@@ -77,6 +85,25 @@ pub fn read_matrix_market(path: &Path) -> Result<(SparsityPattern, Vec<f64>), Mo
                     .map_err(|_| bad(i, "entries is not an integer"))?;
                 if r != c {
                     return Err(bad(i, &format!("matrix is {r}×{c}, not square")));
+                }
+                let room = text.len().saturating_sub(offset) / 6 + 1;
+                if nnz > room {
+                    return Err(bad(
+                        i,
+                        &format!(
+                            "size line announces {nnz} entries; the rest of the file holds at \
+                             most {room}"
+                        ),
+                    ));
+                }
+                if r > nnz {
+                    return Err(bad(
+                        i,
+                        &format!(
+                            "{r} rows for {nnz} entries: a row or column is empty (structurally \
+                             singular)"
+                        ),
+                    ));
                 }
                 size = Some((r, nnz));
                 triplets.reserve(nnz);

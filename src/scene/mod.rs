@@ -89,6 +89,36 @@ pub struct Scene {
     /// An existing mesh to run on (Chrono Workbench files) instead of generated particles.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mesh: Option<tables::MeshTable>,
+    /// Resource limits checked before any large allocation ([`crate::limits`]).
+    #[serde(default, skip_serializing_if = "LimitsTable::is_default")]
+    pub limits: LimitsTable,
+}
+
+/// `[limits]`: `max_memory_gb`, the largest estimated memory a scene may need
+/// ([`crate::limits::SizeEstimate`]); default [`crate::limits::DEFAULT_MAX_MEMORY_GB`].
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsTable {
+    #[serde(default = "default_max_memory_gb")]
+    pub max_memory_gb: f64,
+}
+
+fn default_max_memory_gb() -> f64 {
+    crate::limits::DEFAULT_MAX_MEMORY_GB
+}
+
+impl Default for LimitsTable {
+    fn default() -> Self {
+        Self {
+            max_memory_gb: default_max_memory_gb(),
+        }
+    }
+}
+
+impl LimitsTable {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
 }
 
 /// Specimen shape names.
@@ -177,20 +207,22 @@ impl Scene {
     /// Reads and validates a scene file.
     pub fn load(path: &Path) -> Result<Self, SceneError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
-            file: file.clone(),
-            source,
-        })?;
+        let text = crate::io::bounded::read_to_string(path, crate::io::bounded::Limit::Scene)
+            .map_err(|e| SceneError::Io {
+                file: file.clone(),
+                source: e.into(),
+            })?;
         Self::parse(&text, &file)
     }
 
     /// Reads a scene file and applies `--set key=value` overrides (see [`Scene::parse_with`]).
     pub fn load_with(path: &Path, overrides: &[String]) -> Result<Self, SceneError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
-            file: file.clone(),
-            source,
-        })?;
+        let text = crate::io::bounded::read_to_string(path, crate::io::bounded::Limit::Scene)
+            .map_err(|e| SceneError::Io {
+                file: file.clone(),
+                source: e.into(),
+            })?;
         Self::parse_with(&text, &file, overrides)
     }
 
@@ -199,10 +231,12 @@ impl Scene {
     /// value, or as a string when it is not one (`solver.jacobian=colored_ad`). The result is
     /// validated exactly like a file; an error names the override at fault.
     pub fn parse_with(text: &str, file: &str, overrides: &[String]) -> Result<Self, SceneError> {
-        let scene = Self::parse(text, file)?;
         if overrides.is_empty() {
-            return Ok(scene);
+            return Self::parse(text, file);
         }
+        // The file alone is validated except for its size, which an override may change (the
+        // limit itself, or the particle size); the result of the overrides is checked in full.
+        Self::parse_checked(text, file, false)?;
         let base: toml::Table = toml::from_str(text).map_err(|e| SceneError::Parse {
             file: file.into(),
             line: e.span().map_or(1, |s| line_of(text, s.start)),
@@ -248,6 +282,10 @@ impl Scene {
 
     /// Parses and validates scene text; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Self, SceneError> {
+        Self::parse_checked(text, file, true)
+    }
+
+    fn parse_checked(text: &str, file: &str, size: bool) -> Result<Self, SceneError> {
         let scene: Scene = toml::from_str(text).map_err(|e| {
             let line = e.span().map_or(1, |s| line_of(text, s.start));
             let mut message = e.message().trim().to_string();
@@ -265,7 +303,7 @@ impl Scene {
                 message,
             }
         })?;
-        if let Err(k) = scene.check() {
+        if let Err(k) = scene.check(size) {
             return Err(SceneError::Invalid {
                 file: file.into(),
                 line: key_line(text, k.table, &k.key),
@@ -276,12 +314,14 @@ impl Scene {
         Ok(scene)
     }
 
-    fn check(&self) -> Result<(), KeyError> {
+    fn check(&self, size: bool) -> Result<(), KeyError> {
         let spec = self.specimen_spec()?;
         spec.validate().map_err(|e| geometry_key(e, "specimen"))?;
         let p = &self.particles;
-        Fuller::new(p.d0, p.da, p.fuller_n).map_err(|e| geometry_key(e, "particles"))?;
-        self.aggregate()?
+        let fuller =
+            Fuller::new(p.d0, p.da, p.fuller_n).map_err(|e| geometry_key(e, "particles"))?;
+        let va = self
+            .aggregate()?
             .fraction()
             .map_err(|e| geometry_key(e, "particles"))?;
         if let Some(h) = p.boundary_spacing
@@ -295,6 +335,16 @@ impl Scene {
         }
         if p.max_trials == Some(0) {
             return Err(key_err("particles", "max_trials", "must be ≥ 1"));
+        }
+        crate::limits::check_limit(self.limits.max_memory_gb)
+            .map_err(|r| key_err("limits", "max_memory_gb", r))?;
+        let h = p.boundary_spacing.unwrap_or(1.1 * p.d0);
+        self.check_thickness(&spec, h)?;
+        if size {
+            let explicit = self.solver.stepper == tables::StepperName::Explicit;
+            crate::limits::SizeEstimate::of_specimen(&spec, &fuller, va, h, !explicit)
+                .check(self.limits.max_memory_gb)
+                .map_err(|r| key_err("limits", "max_memory_gb", r))?;
         }
         self.check_run_tables()?;
         if let Some(m) = &self.material
@@ -310,6 +360,46 @@ impl Scene {
                     .to_string(),
             };
             return Err(key_err("material", &key, e.to_string()));
+        }
+        Ok(())
+    }
+
+    /// The specimen must be at least two boundary spacings across in every direction (the boundary
+    /// nodes of opposite faces would otherwise be closer than the spacing). Checked on the exact
+    /// dimensions, before any polygon is built; the key is the dimension at fault.
+    fn check_thickness(&self, spec: &Specimen, h: f64) -> Result<(), KeyError> {
+        let dims: Vec<(&str, f64)> = match *spec {
+            Specimen::Prism { size } | Specimen::Plate { size } => {
+                vec![("size", size[0].min(size[1]).min(size[2]))]
+            }
+            Specimen::Cylinder { diameter, height } => {
+                vec![("diameter", diameter), ("height", height)]
+            }
+            Specimen::Disc {
+                diameter,
+                thickness,
+                ..
+            } => vec![("diameter", diameter), ("thickness", thickness)],
+            Specimen::NotchedBeam {
+                depth,
+                thickness,
+                length,
+                ..
+            } => vec![("depth", depth), ("thickness", thickness), ("length", length)],
+        };
+        for (k, v) in dims {
+            if v < 2.0 * h {
+                let given = self.specimen.thickness.is_some() || k != "thickness";
+                let what = if given { k } else { "thickness" };
+                return Err(key_err(
+                    "specimen",
+                    what,
+                    format!(
+                        "{v} mm: the specimen must be at least two boundary spacings ({h} mm = \
+                         particles.boundary_spacing, default 1.1·d0) across"
+                    ),
+                ));
+            }
         }
         Ok(())
     }
@@ -453,6 +543,7 @@ impl Scene {
         if let Some(t) = p.max_trials {
             spec.max_trials = t;
         }
+        spec.max_memory_gb = self.limits.max_memory_gb;
         Ok(spec)
     }
 }

@@ -1,0 +1,218 @@
+//! Size estimates made before any large allocation, and the memory limit that refuses a problem too
+//! large for the machine with a message instead of an aborted allocation or a run of hours.
+//!
+//! The limit is one scene key, `[limits] max_memory_gb` (default [`DEFAULT_MAX_MEMORY_GB`]); every
+//! command that reads a scene takes `--set limits.max_memory_gb=…` to raise it for one invocation.
+//!
+//! **Counts** (spec §1.2–1.4). For a specimen of volume $V$ and surface $A$, sieve $(d_0,d_a,n_F)$,
+//! aggregate fraction $v_a$ and boundary spacing $h$:
+//! - particles $N_p=V_{a0}/(\pi\,\mathbb E[d^3]/6)$ with $V_{a0}=[1-(d_0/d_a)^{n_F}]\,v_aV$ (the expected
+//!   count of the sieve sampling, [`crate::geometry::Fuller::expected_count`]);
+//! - boundary nodes $N_b=0.62\,A/h^2$: the random sequential addition with exclusion distance $h$
+//!   saturates at about $0.62/h^2$ per unit area (measured: the D = 200 mm beam of
+//!   `three_point_bending_d200.toml`, 11 887 boundary nodes for $A/h^2$ = 19 111);
+//! - nodes $N=N_p+N_b$, tets $6N$ (a Delaunay tetrahedralization of points in a box has about 6.5 tets
+//!   per interior point, fewer near the surface; measured 5.1 on the same beam), facets $12\times$
+//!   tets, DOFs $6N$.
+//!
+//! **Memory**, an upper-side estimate from peak resident sizes of this program:
+//! $M = 64\,\text{MB} + 40\,\text{kB}\cdot N + M_{LU}$, where 40 kB per node covers the mesh, the
+//! tessellation (12 facets per tet, about 6 tets per node), facet histories, the tangent pattern and
+//! values and the output buffers (measured: `ldpm mesh` of the D = 200 beam peaks at 0.88 GB for 28 911
+//! nodes, 30 kB per node; `ldpm run three_point_bending_small`, 881 nodes, at 0.15 GB), and, for the
+//! static solvers that factorize the tangent, $M_{LU}=16\cdot 30\,n^{4/3}$ bytes for $n$ DOFs: the
+//! factors of a 3D mesh ordered by nested dissection hold $O(n^{4/3})$ entries (George 1973), with the
+//! constant 30 fitted on the multifrontal factors of the lattice tangents, stored as values and
+//! indices. These are estimates, not bounds: they exist to refuse problems that are orders of
+//! magnitude too large before the allocator aborts, so they err on the large side.
+
+use crate::geometry::{Fuller, Specimen};
+
+/// Default memory limit, GB: within the memory of a workstation; every shipped scene estimates below
+/// it (the largest, the D = 200 mm beam, at about 6 GB).
+pub const DEFAULT_MAX_MEMORY_GB: f64 = 16.0;
+
+/// The scene key of the limit.
+pub const KEY: &str = "limits.max_memory_gb";
+
+/// Estimated size of a problem (counts as reals: an absurd input gives a huge or infinite count, never
+/// an overflow).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct SizeEstimate {
+    pub particles: f64,
+    pub boundary_nodes: f64,
+    pub nodes: f64,
+    pub tets: f64,
+    pub facets: f64,
+    pub dofs: f64,
+    /// Estimated peak memory, bytes.
+    pub memory_bytes: f64,
+}
+
+/// Fixed memory of the program, bytes (binary, thread stacks, tables).
+const BASE_BYTES: f64 = 64e6;
+/// Memory per node, bytes (see the module docs).
+const BYTES_PER_NODE: f64 = 40e3;
+/// Boundary nodes per unit of $A/h^2$.
+const BOUNDARY_DENSITY: f64 = 0.62;
+/// Tets per node.
+const TETS_PER_NODE: f64 = 6.0;
+/// Constant of the factor size $30\,n^{4/3}$ entries.
+const LU_FILL: f64 = 30.0;
+
+impl SizeEstimate {
+    /// Estimate for `nodes` nodes of which `boundary` on the surface; `factorized` adds the LU factors
+    /// of the tangent (static solvers).
+    pub fn of_nodes(particles: f64, boundary: f64, factorized: bool) -> Self {
+        let nodes = particles + boundary;
+        let tets = TETS_PER_NODE * nodes;
+        let dofs = 6.0 * nodes;
+        let lu = if factorized {
+            16.0 * LU_FILL * dofs.powf(4.0 / 3.0)
+        } else {
+            0.0
+        };
+        Self {
+            particles,
+            boundary_nodes: boundary,
+            nodes,
+            tets,
+            facets: 12.0 * tets,
+            dofs,
+            memory_bytes: BASE_BYTES + BYTES_PER_NODE * nodes + lu,
+        }
+    }
+
+    /// Estimate of a generated specimen (see the module docs for the counts).
+    pub fn of_specimen(
+        specimen: &Specimen,
+        fuller: &Fuller,
+        aggregate_fraction: f64,
+        spacing: f64,
+        factorized: bool,
+    ) -> Self {
+        let v = specimen.analytic_volume();
+        let particles = fuller.expected_count(fuller.simulated_volume(aggregate_fraction, v));
+        let boundary = BOUNDARY_DENSITY * surface_area(specimen) / (spacing * spacing);
+        let sanitize = |x: f64| if x.is_nan() { f64::INFINITY } else { x.max(0.0) };
+        Self::of_nodes(sanitize(particles), sanitize(boundary), factorized)
+    }
+
+    /// Estimated memory, GB.
+    pub fn memory_gb(&self) -> f64 {
+        self.memory_bytes / 1e9
+    }
+
+    /// `Err(reason)` when the estimate exceeds `max_memory_gb`; the reason gives the estimate and
+    /// the override.
+    pub fn check(&self, max_memory_gb: f64) -> Result<(), String> {
+        if self.memory_gb() <= max_memory_gb {
+            return Ok(());
+        }
+        Err(format!(
+            "the problem is estimated at {} particles + {} boundary nodes = {} nodes, {} tets, {} \
+             facets, {} DOFs and {} GB of memory, above the limit of {max_memory_gb} GB; coarsen the \
+             particles (d0) or the specimen, or raise the limit with `[limits] max_memory_gb = …` \
+             or `--set {KEY}=…`",
+            count(self.particles),
+            count(self.boundary_nodes),
+            count(self.nodes),
+            count(self.tets),
+            count(self.facets),
+            count(self.dofs),
+            gb(self.memory_gb()),
+        ))
+    }
+}
+
+/// Checks a memory limit value itself.
+pub fn check_limit(max_memory_gb: f64) -> Result<(), String> {
+    if max_memory_gb.is_finite() && max_memory_gb > 0.0 {
+        Ok(())
+    } else {
+        Err(format!("{max_memory_gb} must be finite and > 0 (GB)"))
+    }
+}
+
+fn count(x: f64) -> String {
+    if x < 1e7 {
+        format!("{:.0}", x)
+    } else {
+        format!("{x:.2e}")
+    }
+}
+
+fn gb(x: f64) -> String {
+    if x < 1e4 {
+        format!("{x:.2}")
+    } else {
+        format!("{x:.2e}")
+    }
+}
+
+/// Surface area of the exact shape, mm².
+pub fn surface_area(s: &Specimen) -> f64 {
+    use std::f64::consts::PI;
+    match *s {
+        Specimen::Prism { size } | Specimen::Plate { size } => {
+            2.0 * (size[0] * size[1] + size[1] * size[2] + size[2] * size[0])
+        }
+        Specimen::NotchedBeam {
+            depth,
+            thickness,
+            length,
+            ..
+        } => 2.0 * (length * thickness + thickness * depth + depth * length),
+        Specimen::Cylinder { diameter, height } => {
+            PI * diameter * height + 0.5 * PI * diameter * diameter
+        }
+        Specimen::Disc {
+            diameter,
+            thickness,
+            ..
+        } => PI * diameter * thickness + 0.5 * PI * diameter * diameter,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The counts of the D = 200 mm beam (d0 = 4, da = 8, v_a = 0.7, h = 4.4): measured 17 024
+    /// particles and 11 887 boundary nodes (`ldpm mesh three_point_bending_d200.toml`). The
+    /// particle count is the expectation of the sampling (the realization differs by placement
+    /// losses and sampling noise, a few per cent); the boundary density is calibrated on this beam,
+    /// so only rounding of the 0.62 separates them.
+    #[test]
+    fn counts_of_the_d200_beam() {
+        let s = Specimen::NotchedBeam {
+            depth: 200.0,
+            thickness: 50.0,
+            length: 700.0,
+            span: 500.0,
+            notch_depth: 100.0,
+        };
+        let f = Fuller::new(4.0, 8.0, 0.5).unwrap();
+        let e = SizeEstimate::of_specimen(&s, &f, 0.7, 4.4, true);
+        assert!((e.particles / 17_024.0 - 1.0).abs() < 0.05, "{e:?}");
+        assert!((e.boundary_nodes / 11_887.0 - 1.0).abs() < 0.01, "{e:?}");
+        assert!(e.check(DEFAULT_MAX_MEMORY_GB).is_ok(), "{e:?}");
+    }
+
+    #[test]
+    fn absurd_sizes_are_refused_naming_the_key() {
+        let f = Fuller::new(4.0, 8.0, 0.5).unwrap();
+        let s = Specimen::Prism { size: [1e308; 3] };
+        let e = SizeEstimate::of_specimen(&s, &f, 0.7, 4.4, false);
+        let msg = e.check(DEFAULT_MAX_MEMORY_GB).unwrap_err();
+        assert!(msg.contains(KEY) && msg.contains("max_memory_gb"), "{msg}");
+        let tiny = Fuller::new(1e-6, 8.0, 0.5).unwrap();
+        let s = Specimen::Prism { size: [30.0; 3] };
+        assert!(
+            SizeEstimate::of_specimen(&s, &tiny, 0.7, 4.4, false)
+                .check(DEFAULT_MAX_MEMORY_GB)
+                .is_err()
+        );
+        assert!(check_limit(-1.0).is_err() && check_limit(f64::NAN).is_err());
+    }
+}
