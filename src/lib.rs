@@ -50,6 +50,7 @@ pub mod limits;
 pub mod linalg;
 pub mod material;
 pub mod mesh;
+pub mod mesh_check;
 pub mod model;
 pub mod run;
 pub mod scalar;

@@ -132,10 +132,31 @@ impl TetMesh {
     }
 
     /// Reads `nodes.csv` (`id,x,y,z,diameter,is_boundary`) and `tets.csv` (`n0,n1,n2,n3`).
+    ///
+    /// Files are read through [`crate::io::bounded`]; the mesh is validated by [`Self::new`] and then
+    /// by [`crate::mesh_check::check_topology`] (duplicate nodes or tets, non-manifold faces,
+    /// overlapping tets). Errors about a node or a tet name its file and line.
     pub fn read_csv(nodes_csv: &Path, tets_csv: &Path) -> Result<Self, MeshError> {
         let nodes = read_nodes(nodes_csv)?;
-        let tets = read_tets(tets_csv)?;
-        Self::new(nodes, tets)
+        let (lines, tets): (Vec<usize>, Vec<[u32; 4]>) = read_tets(tets_csv)?.into_iter().unzip();
+        let locate = |e: MeshError| match e {
+            MeshError::BadTet { tet, reason } => MeshError::Parse {
+                file: tets_csv.display().to_string(),
+                line: lines[tet],
+                reason: format!("tet {tet}: {reason}"),
+            },
+            MeshError::BadNode { node, reason } => MeshError::Parse {
+                file: nodes_csv.display().to_string(),
+                // Header on line 1, one node per line (blank lines are skipped, so this is exact
+                // for files without them).
+                line: node + 2,
+                reason: format!("node {node}: {reason}"),
+            },
+            other => other,
+        };
+        let mesh = Self::new(nodes, tets).map_err(locate)?;
+        crate::mesh_check::check_topology(&mesh).map_err(locate)?;
+        Ok(mesh)
     }
 
     /// Writes `nodes.csv` and `tets.csv` into `dir` (full round-trip precision).
@@ -265,17 +286,20 @@ fn read_nodes(path: &Path) -> Result<Vec<Node>, MeshError> {
     Ok(nodes)
 }
 
-fn read_tets(path: &Path) -> Result<Vec<[u32; 4]>, MeshError> {
+fn read_tets(path: &Path) -> Result<Vec<(usize, [u32; 4])>, MeshError> {
     let h = ["n0", "n1", "n2", "n3"];
     let rows = read_table(path, &h)?;
     rows.into_iter()
         .map(|(ln, r)| {
-            Ok([
-                parse(path, ln, "n0", &r[0])?,
-                parse(path, ln, "n1", &r[1])?,
-                parse(path, ln, "n2", &r[2])?,
-                parse(path, ln, "n3", &r[3])?,
-            ])
+            Ok((
+                ln,
+                [
+                    parse(path, ln, "n0", &r[0])?,
+                    parse(path, ln, "n1", &r[1])?,
+                    parse(path, ln, "n2", &r[2])?,
+                    parse(path, ln, "n3", &r[3])?,
+                ],
+            ))
         })
         .collect()
 }

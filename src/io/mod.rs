@@ -8,5 +8,6 @@ pub mod bounded;
 pub mod plot;
 pub mod response;
 pub mod series;
+pub mod staged;
 pub mod vtu;
 pub mod workbench;

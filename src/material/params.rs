@@ -37,6 +37,42 @@ fn check(name: &'static str, v: f64, ok: bool, reason: &'static str) -> Result<(
     }
 }
 
+/// Physical ranges of the law inputs, `(low, high, reason)`, both ends included. Each spans what
+/// the calibrations of concrete in the literature report with an order of magnitude or more to
+/// spare on either side, so that a value outside is a typing slip or a unit mistake, not a material:
+/// - facet modulus $E_0$: concretes have $E$ = 5–80 GPa (lightweight to ultra-high performance) and
+///   $E_0\approx 1.5E$ (spec §2.5), so [1e3, 1e6] MPa;
+/// - tensile strength $\sigma_t$ 1–15 MPa (Cusatis 2011: 2–5 MPa for normal concretes; UHPC ~10) →
+///   [0.05, 200] MPa; compressive yield $\sigma_{c0}$ 20–300 MPa → [1, 5000] MPa;
+/// - fracture energies: $G_t$ of facets 0.001–0.1 N/mm (the talk's sets 0.001–0.04) → [1e-5, 10];
+///   $G_s$ 0.01–1 N/mm (the talk's 0.7) → [1e-5, 1000]; Law A's $l_t=2E_0G_t/\sigma_t^2$ 100–500 mm
+///   → [0.1, 1e6] mm;
+/// - strength ratio $\sigma_s/\sigma_t$ 2–10 → [0.1, 100]; exponents $n_t$, $n_c$ 0.1–2.2 → (0, 20];
+///   the κ parameters 0.1–5 → [0, 100]; hardening and densification ratios 0–1 → [0, 10];
+///   friction $\mu_0$ 0.2–0.5 → [0, 10]; $\sigma_{N0}$ 600 MPa → (0, 1e5] MPa;
+/// - element length $l_e$ (see [`super::regularize::check_length`]): facets join particle centres
+///   1–100 mm apart → [1e-3, 1e4] mm.
+pub mod ranges {
+    pub type Range = (f64, f64, &'static str);
+    pub const E0: Range = (1e3, 1e6, "must be in [1e3, 1e6] MPa (concretes: E0 ≈ 1.5 E, 8e3 to 1.2e5)");
+    pub const SIGMA_T: Range = (0.05, 200.0, "must be in [0.05, 200] MPa (concretes: 1 to 15)");
+    pub const SIGMA_C0: Range = (1.0, 5000.0, "must be in [1, 5000] MPa (concretes: 20 to 300)");
+    pub const G_T: Range = (1e-5, 10.0, "must be in [1e-5, 10] N/mm (concrete facets: 0.001 to 0.1)");
+    pub const G_S: Range = (1e-5, 1000.0, "must be in [1e-5, 1000] N/mm (concrete facets: 0.01 to 1)");
+    pub const L_T: Range = (0.1, 1e6, "must be in [0.1, 1e6] mm (concretes: 100 to 500)");
+    pub const SIGMA_S_OVER_SIGMA_T: Range = (0.1, 100.0, "must be in [0.1, 100] (concretes: 2 to 10)");
+    pub const EXPONENT: Range = (1e-6, 20.0, "must be in (0, 20] (calibrations: 0.1 to 2.2)");
+    pub const KAPPA: Range = (0.0, 100.0, "must be in [0, 100] (calibrations: 0.1 to 5)");
+    pub const MODULUS_RATIO: Range = (0.0, 10.0, "must be in [0, 10] (calibrations: 0 to 1)");
+    pub const FRICTION: Range = (0.0, 10.0, "must be in [0, 10] (calibrations: 0.2 to 0.5)");
+    pub const SIGMA_N0: Range = (1e-6, 1e5, "must be in (0, 1e5] MPa (calibrations: 600)");
+    pub const LENGTH: Range = (1e-3, 1e4, "must be in [1e-3, 1e4] mm (facets join particle centres 1 to 100 mm apart)");
+}
+
+fn in_range(name: &'static str, v: f64, r: ranges::Range) -> Result<(), MaterialError> {
+    check(name, v, v >= r.0 && v <= r.1, r.2)
+}
+
 fn from_toml<P: for<'de> Deserialize<'de>>(text: &str, what: &str) -> Result<P, MaterialError> {
     toml::from_str(text).map_err(|e| MaterialError::Invalid(format!("{what} parameters: {e}")))
 }
@@ -123,50 +159,36 @@ impl TalkParams {
         Ok(p)
     }
 
-    /// Check every parameter; the error names the first offending one.
+    /// Check every parameter; the error names the first offending one. Besides the domain of the
+    /// formulas, each parameter must lie in the physical range of any concrete ([`ranges`]).
     pub fn validate(&self) -> Result<(), MaterialError> {
-        check("E0", self.e0, self.e0 > 0.0, "must be > 0")?;
+        use ranges::*;
+        in_range("E0", self.e0, E0)?;
         check(
             "alpha",
             self.alpha,
             self.alpha > 0.0 && self.alpha <= 1.0,
             "must be in (0, 1]",
         )?;
-        check("sigma_t", self.sigma_t, self.sigma_t > 0.0, "must be > 0")?;
-        check("G_t", self.g_t, self.g_t > 0.0, "must be > 0")?;
-        check("n_t", self.n_t, self.n_t > 0.0, "must be > 0")?;
-        check(
+        in_range("sigma_t", self.sigma_t, SIGMA_T)?;
+        in_range("G_t", self.g_t, G_T)?;
+        in_range("n_t", self.n_t, EXPONENT)?;
+        in_range(
             "sigma_s_over_sigma_t",
             self.sigma_s_over_sigma_t,
-            self.sigma_s_over_sigma_t > 0.0,
-            "must be > 0",
+            SIGMA_S_OVER_SIGMA_T,
         )?;
-        check("G_s", self.g_s, self.g_s > 0.0, "must be > 0")?;
-        check(
-            "sigma_c0",
-            self.sigma_c0,
-            self.sigma_c0 > 0.0,
-            "must be > 0 (magnitude of the compressive yield stress)",
-        )?;
+        in_range("G_s", self.g_s, G_S)?;
+        in_range("sigma_c0", self.sigma_c0, SIGMA_C0)?;
         check(
             "H_c0_over_E0",
             self.h_c0_over_e0,
             (0.0..1.0).contains(&self.h_c0_over_e0),
             "must be in [0, 1) (hardening slower than elastic loading)",
         )?;
-        check(
-            "kappa_c1",
-            self.kappa_c1,
-            self.kappa_c1 >= 0.0,
-            "must be >= 0",
-        )?;
-        check(
-            "kappa_c2",
-            self.kappa_c2,
-            self.kappa_c2 >= 0.0,
-            "must be >= 0",
-        )?;
-        check("n_c", self.n_c, self.n_c > 0.0, "must be > 0")?;
+        in_range("kappa_c1", self.kappa_c1, KAPPA)?;
+        in_range("kappa_c2", self.kappa_c2, KAPPA)?;
+        in_range("n_c", self.n_c, EXPONENT)?;
         Ok(())
     }
 
@@ -379,84 +401,55 @@ impl CusatisParams {
         Ok(p)
     }
 
-    /// Check every parameter; the error names the first offending one.
+    /// Check every parameter; the error names the first offending one. Besides the domain of the
+    /// formulas, each parameter must lie in the physical range of any concrete ([`ranges`]).
     pub fn validate(&self) -> Result<(), MaterialError> {
-        check("E0", self.e0, self.e0 > 0.0, "must be > 0")?;
+        use ranges::*;
+        in_range("E0", self.e0, E0)?;
         check(
             "alpha",
             self.alpha,
             self.alpha > 0.0 && self.alpha <= 1.0,
             "must be in (0, 1]",
         )?;
-        check("sigma_t", self.sigma_t, self.sigma_t > 0.0, "must be > 0")?;
-        check("l_t", self.l_t, self.l_t > 0.0, "must be > 0")?;
-        check(
+        in_range("sigma_t", self.sigma_t, SIGMA_T)?;
+        in_range("l_t", self.l_t, L_T)?;
+        in_range(
             "sigma_s_over_sigma_t",
             self.sigma_s_over_sigma_t,
-            self.sigma_s_over_sigma_t > 0.0,
-            "must be > 0",
+            SIGMA_S_OVER_SIGMA_T,
         )?;
-        check("n_t", self.n_t, self.n_t > 0.0, "must be > 0")?;
-        check(
-            "sigma_c0",
-            self.sigma_c0,
-            self.sigma_c0 > 0.0,
-            "must be > 0",
-        )?;
-        check(
-            "H_c0_over_E0",
-            self.h_c0_over_e0,
-            self.h_c0_over_e0 >= 0.0,
-            "must be >= 0",
-        )?;
-        check(
-            "H_c1_over_E0",
-            self.h_c1_over_e0,
-            self.h_c1_over_e0 >= 0.0,
-            "must be >= 0",
-        )?;
+        in_range("n_t", self.n_t, EXPONENT)?;
+        in_range("sigma_c0", self.sigma_c0, SIGMA_C0)?;
+        in_range("H_c0_over_E0", self.h_c0_over_e0, MODULUS_RATIO)?;
+        in_range("H_c1_over_E0", self.h_c1_over_e0, MODULUS_RATIO)?;
         check(
             "kappa_c0",
             self.kappa_c0,
-            self.kappa_c0 >= 1.0,
-            "must be >= 1",
+            (1.0..=KAPPA.1).contains(&self.kappa_c0),
+            "must be in [1, 100]",
         )?;
-        check(
-            "kappa_c1",
-            self.kappa_c1,
-            self.kappa_c1 >= 0.0,
-            "must be >= 0",
-        )?;
-        check(
-            "kappa_c2",
-            self.kappa_c2,
-            self.kappa_c2 >= 0.0,
-            "must be >= 0",
-        )?;
+        in_range("kappa_c1", self.kappa_c1, KAPPA)?;
+        in_range("kappa_c2", self.kappa_c2, KAPPA)?;
         check(
             "kappa_c3",
             self.kappa_c3,
-            self.kappa_c3 > 0.0,
-            "must be > 0",
+            self.kappa_c3 > 0.0 && self.kappa_c3 <= KAPPA.1,
+            "must be in (0, 100]",
         )?;
-        check("mu_0", self.mu_0, self.mu_0 >= 0.0, "must be >= 0")?;
+        in_range("mu_0", self.mu_0, FRICTION)?;
         check(
             "mu_inf",
             self.mu_inf,
             self.mu_inf >= 0.0 && self.mu_inf <= self.mu_0,
             "must be in [0, mu_0]",
         )?;
-        check(
-            "sigma_N0",
-            self.sigma_n0,
-            self.sigma_n0 > 0.0,
-            "must be > 0",
-        )?;
+        in_range("sigma_N0", self.sigma_n0, SIGMA_N0)?;
         check(
             "E_d_over_E0",
             self.e_d_over_e0,
-            self.e_d_over_e0 > 0.0,
-            "must be > 0",
+            self.e_d_over_e0 > 0.0 && self.e_d_over_e0 <= MODULUS_RATIO.1,
+            "must be in (0, 10]",
         )?;
         check(
             "beta",
@@ -470,7 +463,7 @@ impl CusatisParams {
             (0.0..=1.0).contains(&self.k_t),
             "must be in [0, 1]",
         )?;
-        check("r_s", self.r_s, self.r_s >= 0.0, "must be >= 0")?;
+        in_range("r_s", self.r_s, MODULUS_RATIO)?;
         Ok(())
     }
 
@@ -515,9 +508,22 @@ impl ElasticParams {
         )))
     }
 
-    /// Parse a TOML table `E0 = …, alpha = …`.
+    /// Parse a TOML table `E0 = …, alpha = …` and validate it.
     pub fn from_toml_str(text: &str) -> Result<Self, MaterialError> {
-        from_toml(text, "elastic")
+        let p: Self = from_toml(text, "elastic")?;
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// The physical range of [`ranges::E0`] and α in (0, 1].
+    pub fn validate(&self) -> Result<(), MaterialError> {
+        in_range("E0", self.e0, ranges::E0)?;
+        check(
+            "alpha",
+            self.alpha,
+            self.alpha > 0.0 && self.alpha <= 1.0,
+            "must be in (0, 1]",
+        )
     }
 }
 

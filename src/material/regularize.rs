@@ -25,15 +25,19 @@ pub fn snap_back_guard(le: f64, l_char: f64, modulus: f64, strength: f64) -> (f6
     }
 }
 
-/// The element length a law is prepared with must be finite and positive.
+/// The element length a law is prepared with must be finite and within the physical range
+/// [`super::params::ranges::LENGTH`]: facets join particle centres, 1–100 mm apart in concretes, and
+/// a length far outside makes the regularized strength meaningless (at $l_e=10^{308}$ mm the guard
+/// scales $\sigma_t$ by $\sqrt{\chi l_t/l_e}\approx 10^{-153}$, a law that is cracked from the start).
 pub fn check_length(le: f64) -> Result<f64, MaterialError> {
-    if le.is_finite() && le > 0.0 {
+    let (lo, hi, reason) = super::params::ranges::LENGTH;
+    if le.is_finite() && le >= lo && le <= hi {
         Ok(le)
     } else {
         Err(MaterialError::BadParameter {
             name: "length",
             value: le,
-            reason: "must be finite and > 0",
+            reason,
         })
     }
 }

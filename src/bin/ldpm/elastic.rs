@@ -2,10 +2,14 @@
 //! to the literature relation (spec §2.5). With a scene (a prism specimen), the particle lattice of the
 //! scene is generated; without one, the built-in scene `examples/scenes/elastic_cube.toml` (a 50 mm
 //! particle cube) is used, and `--block` selects a jittered structured box lattice instead.
+//!
+//! The size of a `--block` lattice, $(n+1)^3$ nodes, is estimated before it is built and refused
+//! above the scene's `[limits] max_memory_gb` (the built-in cube's with `--block`; `--set` changes
+//! it). Bad options and scenes exit with 2.
 
-use anyhow::Context;
+use crate::InputError;
 use ldpm::lattice::block_lattice;
-use ldpm::material::Elastic;
+use ldpm::material::{Elastic, ElasticParams};
 use ldpm::model::Model;
 use ldpm::uniaxial::{lattice_estimate, uniaxial_compression};
 
@@ -38,39 +42,71 @@ pub struct Args {
     /// Shear-normal coupling α (default: the scene's, else 0.25).
     #[arg(long)]
     alpha: Option<f64>,
+    /// Override a key of the scene (or, with --block, of the built-in cube), e.g.
+    /// `--set limits.max_memory_gb=64` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let t0 = std::time::Instant::now();
+    let bad = |m: String| anyhow::Error::new(InputError(m));
     let mut law = Elastic::new(57_180.0, 0.25)?;
+    let (scene, name) = match &a.scene {
+        Some(path) => crate::input::scene(path, &a.set)?,
+        None => (
+            ldpm::scene::Scene::parse_with(BUILTIN, "builtin:elastic_cube", &a.set)?,
+            "builtin:elastic_cube".to_string(),
+        ),
+    };
     let tess = if a.block {
+        if !(a.size.is_finite() && a.size > 0.0 && a.size <= 1e5) {
+            return Err(bad(format!(
+                "--size {}: must be in (0, 1e5] mm",
+                a.size
+            )));
+        }
+        let nodes = (a.cells as f64 + 1.0).powi(3);
+        // The uniaxial test solves by conjugate gradients: no factorization.
+        ldpm::limits::SizeEstimate::of_nodes(nodes, 0.0, false)
+            .check(scene.limits.max_memory_gb)
+            .map_err(|r| bad(format!("--cells {}: {r}", a.cells)))?;
         block_lattice([a.cells; 3], [a.size; 3], a.jitter, a.seed)
-            .context("building the lattice")?
+            .map_err(|e| bad(format!("--block: {e}")))?
     } else {
-        let (scene, name) = match &a.scene {
-            Some(path) => (ldpm::scene::Scene::load(path)?, path.display().to_string()),
-            None => (
-                ldpm::scene::Scene::parse(BUILTIN, "built-in elastic_cube.toml")?,
-                "built-in elastic_cube.toml".into(),
-            ),
-        };
         if scene.specimen.shape != ldpm::scene::Shape::Prism {
-            anyhow::bail!("{name}: [specimen] shape must be \"prism\" for the uniaxial test");
+            return Err(bad(format!(
+                "{name}: key `specimen.shape`: must be \"prism\" for the uniaxial test"
+            )));
         }
         if let Some(m) = &scene.material {
-            match m.resolve()? {
+            match m
+                .resolve()
+                .map_err(|e| bad(format!("{name}: key `material`: {e}")))?
+            {
                 ldpm::material::LawSpec::Elastic(e) => law = e,
                 _ => {
-                    anyhow::bail!("{name}: [material] law must be \"elastic\" for the elastic test")
+                    return Err(bad(format!(
+                        "{name}: key `material.law`: must be \"elastic\" for the elastic test"
+                    )));
                 }
             }
         }
-        let g = ldpm::geometry::generate(&scene.geometry_spec()?, scene.seed)?;
+        let (_, tess, _) = crate::input::mesh_of(&scene, &name, scene.seed)?;
         println!("scene {name}: seed {}", scene.seed);
-        g.tessellate()?.0
+        tess
     };
     let (nodes, tets, facets) = (tess.n_nodes(), tess.n_tets(), tess.n_facets());
-    let law = Elastic::new(a.e0.unwrap_or(law.e0), a.alpha.unwrap_or(law.alpha))?;
+    let (e0, alpha) = (a.e0.unwrap_or(law.e0), a.alpha.unwrap_or(law.alpha));
+    ElasticParams { e0, alpha }.validate().map_err(|e| {
+        let flag = if matches!(&e, ldpm::MaterialError::BadParameter { name: "alpha", .. }) {
+            "--alpha"
+        } else {
+            "--e0"
+        };
+        bad(format!("{flag}: {e}"))
+    })?;
+    let law = Elastic::new(e0, alpha)?;
     let model = Model::new(tess, law)?;
     let r = uniaxial_compression(&model, 1e-4, 1e-10, 50_000)?;
     let (e_lit, nu_lit) = lattice_estimate(law.e0, law.alpha);

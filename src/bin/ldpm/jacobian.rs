@@ -6,8 +6,12 @@
 //! State: the seeded random nodal field scaled so that the largest facet ratio ε/ε₀ is `--scale`
 //! (default 3; see `ldpm::jacobian::state`), virgin histories. Free DOFs: all but those of the
 //! nodes on the specimen's bottom face (minimum z), which are fixed so the tangent is non-singular.
+//!
+//! The files are staged and moved into `--out` at the end (a failing command leaves no output); bad
+//! options, scenes and `--set` overrides exit with 2.
 
-use anyhow::{Context, bail};
+use crate::InputError;
+use anyhow::Context;
 use clap::ValueEnum;
 use ldpm::assembly::{Residual, System};
 use ldpm::boundary::{bottom_face_nodes, fixed_nodes_map};
@@ -19,9 +23,8 @@ use ldpm::jacobian::{
 use ldpm::linalg::{FaerLu, FaerLuOptions, LinearSolver, relative_residual, write_matrix_market};
 use ldpm::material::{FacetLaw, LawVisitor};
 use ldpm::model::Model;
-use ldpm::scene::Scene;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -60,6 +63,9 @@ pub enum Mode {
 pub struct Args {
     /// Scene file (TOML) with [specimen], [particles] and [material].
     pub scene: PathBuf,
+    /// Override a scene key, e.g. `--set particles.d0=6` (repeatable; validated like the file).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// Jacobian backend.
     #[arg(long, value_enum)]
     pub backend: Backend,
@@ -109,19 +115,19 @@ impl Report {
 }
 
 fn coloring_options(a: &Args) -> anyhow::Result<ColoringOptions> {
-    let order = Order::parse(&a.order).with_context(|| {
-        format!(
+    let order = Order::parse(&a.order).ok_or_else(|| {
+        InputError(format!(
             "--order {}: expected one of {}",
             a.order,
             Order::ALL.map(Order::name).join(", ")
-        )
+        ))
     })?;
-    let scheme = Scheme::parse(&a.scheme).with_context(|| {
-        format!(
+    let scheme = Scheme::parse(&a.scheme).ok_or_else(|| {
+        InputError(format!(
             "--scheme {}: expected one of {}",
             a.scheme,
             Scheme::ALL.map(Scheme::name).join(", ")
-        )
+        ))
     })?;
     Ok(ColoringOptions {
         scheme,
@@ -152,11 +158,21 @@ fn evaluate<R: Residual, B: JacobianBackend<R>>(
 
 /// Checks the options before any work.
 fn validate(a: &Args) -> anyhow::Result<()> {
-    if !(a.scale.is_finite() && a.scale > 0.0) {
-        bail!("--scale {}: must be finite and > 0", a.scale);
+    if !(a.scale.is_finite() && a.scale > 0.0 && a.scale <= 1e6) {
+        return Err(InputError(format!(
+            "--scale {}: must be in (0, 1e6] (multiples of the elastic limit)",
+            a.scale
+        ))
+        .into());
     }
     if ![1, 8, 16].contains(&a.chunk) {
-        bail!("--chunk {}: expected 1, 8 or 16", a.chunk);
+        return Err(InputError(format!("--chunk {}: expected 1, 8 or 16", a.chunk)).into());
+    }
+    // Each pass is linear in the columns; more than 10⁶ passes is a typing slip, not a study.
+    for (name, v) in [("--recolor", a.recolor), ("--tabu", a.tabu)] {
+        if v > 1_000_000 {
+            return Err(InputError(format!("{name} {v}: at most 1000000")).into());
+        }
     }
     coloring_options(a).map(|_| ())
 }
@@ -164,6 +180,7 @@ fn validate(a: &Args) -> anyhow::Result<()> {
 /// The generic body: model, state, Jacobian, outputs.
 pub fn run_with_law<L: FacetLaw>(
     a: &Args,
+    dir: &Path,
     tess: ldpm::Tessellation,
     law: L,
     seed: u64,
@@ -302,15 +319,14 @@ pub fn run_with_law<L: FacetLaw>(
         report.set("coloring_seconds", t_col);
     }
 
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let mtx = a.out.join("jacobian.mtx");
+    let mtx = dir.join("jacobian.mtx");
     let comment = format!(
         "ldpm jacobian: backend {}, {} free DOFs (bottom-face nodes fixed)",
         a.backend.name(),
         n
     );
     write_matrix_market(&mtx, p, &values, &comment)?;
-    let csv = a.out.join("coloring.csv");
+    let csv = dir.join("coloring.csv");
     let mut w = std::io::BufWriter::new(
         std::fs::File::create(&csv).with_context(|| format!("creating {}", csv.display()))?,
     );
@@ -349,6 +365,7 @@ pub fn run_with_law<L: FacetLaw>(
 /// Runs the generic body with the scene's law, monomorphised for its effect combination.
 struct WithLaw<'a> {
     a: &'a Args,
+    dir: &'a Path,
     tess: ldpm::Tessellation,
     seed: u64,
     report: &'a mut Report,
@@ -357,46 +374,50 @@ struct WithLaw<'a> {
 impl LawVisitor for WithLaw<'_> {
     type Output = anyhow::Result<()>;
     fn visit<L: FacetLaw + 'static>(self, law: L) -> anyhow::Result<()> {
-        run_with_law(self.a, self.tess, law, self.seed, self.report)
+        run_with_law(self.a, self.dir, self.tess, law, self.seed, self.report)
     }
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let t0 = Instant::now();
     validate(&a)?;
-    let scene = Scene::load(&a.scene)?;
+    let (scene, source) = crate::input::scene(&a.scene, &a.set)?;
     let seed = a.seed.unwrap_or(scene.seed);
-    let spec = scene.geometry_spec()?;
-    let g = ldpm::geometry::generate(&spec, scene.seed)?;
+    let material = scene.material.as_ref().ok_or_else(|| {
+        InputError(format!("{source}: key `material`: the scene has no [material] table"))
+    })?;
+    let law = material
+        .resolve()
+        .map_err(|e| InputError(format!("{source}: key `material`: {e}")))?;
+    let (g, tess, _) = crate::input::mesh_of(&scene, &source, scene.seed)?;
     for w in &g.stats.warnings {
         eprintln!("warning: {w}");
     }
-    let (tess, _) = g.tessellate()?;
     let mut report = Report::default();
     report.set("scene", a.scene.display().to_string());
     report.set("mesh_seconds", t0.elapsed().as_secs_f64());
-    let material = scene
-        .material
-        .as_ref()
-        .with_context(|| format!("{}: the scene has no [material] table", a.scene.display()))?;
-    let law = material
-        .resolve()
-        .with_context(|| format!("{}: [material]", a.scene.display()))?;
+    let staged = crate::input::stage(&a.out)?;
     law.visit(WithLaw {
         a: &a,
+        dir: staged.path(),
         tess,
         seed,
         report: &mut report,
     })??;
-    finish(&a, report, t0)
-}
-
-pub fn finish(a: &Args, report: Report, t0: Instant) -> anyhow::Result<()> {
-    let mut report = report;
-    report.set("total_seconds", t0.elapsed().as_secs_f64());
-    let js = a.out.join("jacobian.json");
-    let text = serde_json::to_string_pretty(&serde_json::Value::Object(report.fields))? + "\n";
-    std::fs::write(&js, &text).with_context(|| format!("writing {}", js.display()))?;
+    let text = finish(staged.path(), report, t0)?;
+    staged
+        .commit()
+        .with_context(|| format!("moving the files into {}", a.out.display()))?;
     println!("{text}");
     Ok(())
+}
+
+/// Writes `jacobian.json` into `dir`; returns its text.
+pub fn finish(dir: &Path, report: Report, t0: Instant) -> anyhow::Result<String> {
+    let mut report = report;
+    report.set("total_seconds", t0.elapsed().as_secs_f64());
+    let js = dir.join("jacobian.json");
+    let text = serde_json::to_string_pretty(&serde_json::Value::Object(report.fields))? + "\n";
+    std::fs::write(&js, &text).with_context(|| format!("writing {}", js.display()))?;
+    Ok(text)
 }

@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod elastic;
+mod input;
 mod jacobian;
 mod material;
 mod mesh;
@@ -71,8 +72,14 @@ fn main() -> std::process::ExitCode {
         Err(e) => {
             eprintln!("error: {e:#}");
             // Bad input files (scenes, paths, parameters) exit with 2, failures of a run with 1.
-            let bad_input = e.downcast_ref::<ldpm::error::SceneError>().is_some()
-                || e.chain().any(|c| c.is::<InputError>());
+            let bad_input = e.chain().any(|c| {
+                c.is::<InputError>()
+                    || c.is::<ldpm::error::SceneError>()
+                    || c.is::<ldpm::error::GeometryError>()
+                    || c.is::<ldpm::error::MeshError>()
+                    || c.is::<ldpm::error::MaterialError>()
+                    || c.is::<ldpm::io::workbench::WorkbenchError>()
+            });
             std::process::ExitCode::from(if bad_input { 2 } else { 1 })
         }
     }

@@ -9,6 +9,11 @@
 //! (MPa), `eps_eff`, `sigma_eff`, `omega` (rad), `work` and `dissipated` (per unit facet area, N/mm),
 //! `flags` (bit 1: tension–shear branch on its limit path, bit 2: compressive normal branch) and
 //! `switched` (1 where a path flag switched at that increment).
+//!
+//! Inputs are read through [`ldpm::io::bounded`] (a path of `/dev/zero` is refused, not read
+//! forever); `--length` must lie in the physical range of facet lengths
+//! ([`ldpm::material::params::ranges::LENGTH`]); the output is written to a temporary file and
+//! renamed, so a failing command leaves none. Bad input exits with 2.
 
 use crate::InputError;
 use anyhow::{Context, Result};
@@ -65,15 +70,14 @@ pub fn run(args: &MaterialArgs) -> Result<()> {
         LawArg::Cusatis2011 => LawName::Cusatis2011,
         LawArg::Elastic => LawName::Elastic,
     };
-    if !(args.length.is_finite() && args.length > 0.0) {
-        return Err(bad(format!(
-            "--length: {} must be finite and > 0 (mm)",
-            args.length
-        )));
-    }
+    ldpm::material::regularize::check_length(args.length)
+        .map_err(|e| bad(format!("--length: {e}")))?;
     let params = if args.params.ends_with(".toml") || Path::new(&args.params).is_file() {
-        let text = std::fs::read_to_string(&args.params)
-            .map_err(|e| bad(format!("--params {}: {e}", args.params)))?;
+        let text = ldpm::io::bounded::read_to_string(
+            Path::new(&args.params),
+            ldpm::io::bounded::Limit::Scene,
+        )
+        .map_err(|e| bad(format!("--params {}: {e}", args.params)))?;
         let table: toml::Table =
             toml::from_str(&text).map_err(|e| bad(format!("--params {}: {e}", args.params)))?;
         ParamsSource::Inline(table)
@@ -97,6 +101,12 @@ pub fn run(args: &MaterialArgs) -> Result<()> {
         })
         .map_err(|e| bad(e.to_string()))?
         .map_err(|e| bad(format!("{}: {e}", args.path.display())))?;
+    if args.out.is_dir() {
+        return Err(bad(format!(
+            "--out {}: is a directory, not a file",
+            args.out.display()
+        )));
+    }
     write_out(&args.out, &records).with_context(|| format!("writing {}", args.out.display()))?;
     eprintln!(
         "ldpm material: {} ({}), l_e = {} mm, {} increments -> {}",
@@ -124,10 +134,11 @@ impl LawVisitor for Drive<'_> {
 /// Read the strain path; errors name the file, the line and the column.
 fn read_path(file: &Path) -> Result<Vec<FacetStrain<f64>>> {
     let name = file.display();
+    let bytes = ldpm::io::bounded::read(file, ldpm::io::bounded::Limit::Path)
+        .map_err(|e| bad(format!("--path {name}: {e}")))?;
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
-        .from_path(file)
-        .map_err(|e| bad(format!("--path {name}: {e}")))?;
+        .from_reader(bytes.as_slice());
     let header = rdr
         .headers()
         .map_err(|e| bad(format!("{name}: header: {e}")))?
@@ -189,8 +200,11 @@ fn read_path(file: &Path) -> Result<Vec<FacetStrain<f64>>> {
     Ok(path)
 }
 
+/// Writes the records to a temporary file next to `file`, renamed over it at the end.
 fn write_out(file: &Path, records: &[PointRecord]) -> Result<()> {
-    let mut w = csv::Writer::from_path(file)?;
+    let tmp = ldpm::io::atomic::AtomicFile::create(file)
+        .map_err(|e| bad(format!("--out {}: {e}", file.display())))?;
+    let mut w = csv::Writer::from_writer(tmp);
     w.write_record([
         "eps_n",
         "eps_m",
@@ -228,6 +242,8 @@ fn write_out(file: &Path, records: &[PointRecord]) -> Result<()> {
         row.push(u8::from(r.switched).to_string());
         w.write_record(&row)?;
     }
-    w.flush()?;
+    w.into_inner()
+        .map_err(|e| anyhow::anyhow!("{}", e.error()))?
+        .commit()?;
     Ok(())
 }

@@ -2,11 +2,14 @@
 //! `mesh.json`, `nodes.csv`, `tets.csv`, `facets.vtu` and `nodes.vtu`; with `--format workbench`,
 //! `mesh.json` and the Chrono Workbench family `NAME-data-*.dat` + `NAME-para-mesh.000.vtk`
 //! ([`ldpm::io::workbench`]).
+//!
+//! The files are written into a staging directory and moved into `--out` at the end, so a failing
+//! command leaves no output; bad input (the scene, `--set`, `--name`, an `--out` that is a file)
+//! exits with 2.
 
 use anyhow::Context;
 use ldpm::io::vtu::{self, Encoding};
 use ldpm::io::workbench;
-use ldpm::scene::Scene;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -14,6 +17,9 @@ use std::time::Instant;
 pub struct Args {
     /// Scene file (TOML) with [specimen] and [particles].
     pub scene: PathBuf,
+    /// Override a scene key, e.g. `--set particles.d0=6` (repeatable; validated like the file).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// Output directory (created if missing).
     #[arg(long)]
     pub out: PathBuf,
@@ -44,45 +50,44 @@ pub enum Format {
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let t0 = Instant::now();
-    let scene = Scene::load(&a.scene)?;
+    if a.format == Format::Workbench && (a.name.is_empty() || a.name.contains(['/', '\\'])) {
+        return Err(crate::InputError(format!(
+            "--name `{}`: must be a non-empty file name stem",
+            a.name
+        ))
+        .into());
+    }
+    let (scene, source) = crate::input::scene(&a.scene, &a.set)?;
     let seed = a.seed.unwrap_or(scene.seed);
-    let spec = scene.geometry_spec()?;
-    let g = ldpm::geometry::generate(&spec, seed)?;
     let t_tess = Instant::now();
-    let (tess, notch_removed) = g.tessellate()?;
+    let (g, tess, notch_removed) = crate::input::mesh_of(&scene, &source, seed)?;
     let seconds_tessellation = t_tess.elapsed().as_secs_f64();
     for w in &g.stats.warnings {
         eprintln!("warning: {w}");
     }
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let staged = crate::input::stage(&a.out)?;
+    let dir = staged.path().to_path_buf();
     let t_write = Instant::now();
     match a.format {
         Format::Default => {
-            g.mesh.write_csv(&a.out)?;
+            g.mesh.write_csv(&dir)?;
             let enc = if a.ascii {
                 Encoding::Ascii
             } else {
                 Encoding::Base64
             };
-            let fv = a.out.join("facets.vtu");
+            let fv = dir.join("facets.vtu");
             vtu::write_facets(&fv, &tess, enc)
-                .with_context(|| format!("writing {}", fv.display()))?;
-            let nv = a.out.join("nodes.vtu");
+                .with_context(|| format!("writing {}", a.out.join("facets.vtu").display()))?;
+            let nv = dir.join("nodes.vtu");
             vtu::write_nodes(&nv, &g.mesh, enc)
-                .with_context(|| format!("writing {}", nv.display()))?;
+                .with_context(|| format!("writing {}", a.out.join("nodes.vtu").display()))?;
         }
         Format::Workbench => {
-            if a.name.is_empty() || a.name.contains(['/', '\\']) {
-                return Err(crate::InputError(format!(
-                    "--name `{}`: must be a non-empty file name stem",
-                    a.name
-                ))
-                .into());
-            }
             let opts = workbench::WriteOptions {
                 headers: !a.no_headers,
             };
-            workbench::write(&a.out.join(&a.name), &tess, &opts)?;
+            workbench::write(&dir.join(&a.name), &tess, &opts)?;
         }
     }
     let seconds_write = t_write.elapsed().as_secs_f64();
@@ -112,9 +117,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "seconds_write": seconds_write,
         "generation": s,
     });
-    let mj = a.out.join("mesh.json");
+    let mj = dir.join("mesh.json");
     std::fs::write(&mj, serde_json::to_string_pretty(&report)? + "\n")
-        .with_context(|| format!("writing {}", mj.display()))?;
+        .with_context(|| format!("writing {}", a.out.join("mesh.json").display()))?;
+    staged
+        .commit()
+        .with_context(|| format!("moving the files into {}", a.out.display()))?;
     println!(
         "{}: {} particles + {} boundary nodes, {} tets, {} facets{}; aggregate fraction {:.4} (target {:.4}); {:.2} s → {}",
         s.shape,

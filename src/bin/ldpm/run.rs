@@ -74,6 +74,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         )
         .into());
     }
+    if a.out.exists() && !a.out.is_dir() {
+        return Err(crate::InputError(format!(
+            "--out {}: exists and is not a directory",
+            a.out.display()
+        ))
+        .into());
+    }
     let (scene, source) = load_scene(a.scene.as_deref(), &a.set)?;
     let target = scene.run_tables().ok().map(|t| t.loading.target);
     let setup = Setup::new(scene, &source)?;

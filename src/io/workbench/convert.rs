@@ -94,6 +94,7 @@ pub(super) fn mesh_and_orientation(
         tets.push(ours);
     }
     let mesh = TetMesh::new(nodes, tets).map_err(|e| mesh_err(files, e))?;
+    crate::mesh_check::check_topology(&mesh).map_err(|e| mesh_err(files, e))?;
     Ok((mesh, negative))
 }
 
