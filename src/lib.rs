@@ -36,6 +36,11 @@
 //! assert!(f.iter().all(|&x| x == 0.0));
 //! ```
 
+// Unsafe code is denied crate-wide; the two audited exceptions carry `#[allow(unsafe_code)]` and a
+// SAFETY note: the METIS call of `linalg::ordering::nested_dissection_blocks` (FFI) and faer's
+// unchecked elimination-tree view in `linalg::faer_lu` (a tree faer itself computed).
+#![deny(unsafe_code)]
+
 pub mod assembly;
 pub mod boundary;
 pub mod dynamics;

@@ -462,6 +462,7 @@ impl FaerLu {
                         .map_err(backend)?;
                     // SAFETY: `s.etree` is the column elimination tree just computed by faer for this
                     // pattern and ordering (parent index or −1 per column).
+                    #[allow(unsafe_code)] // audited: see the SAFETY note; lib.rs denies unsafe code
                     let et = unsafe { EliminationTreeRef::<usize>::from_inner(&s.etree) };
                     let sym = supernodal::factorize_supernodal_symbolic_lu(
                         a,

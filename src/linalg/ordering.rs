@@ -232,6 +232,8 @@ pub fn nested_dissection_blocks(graph: &NodeGraph) -> Result<Vec<usize>, LinearS
     }
     // SAFETY: every array has the length METIS_NodeND reads (nvtxs+1 for xadj, xadj[nvtxs] for
     // adjncy, nvtxs for vwgt/perm/iperm, METIS_NOPTIONS for options), and all stay alive for the call.
+    // The one FFI call of the crate (`#![deny(unsafe_code)]` in lib.rs), audited here.
+    #[allow(unsafe_code)]
     let status = unsafe {
         metis_sys::METIS_SetDefaultOptions(options.as_mut_ptr());
         metis_sys::METIS_NodeND(
