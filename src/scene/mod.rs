@@ -339,7 +339,6 @@ impl Scene {
         crate::limits::check_limit(self.limits.max_memory_gb)
             .map_err(|r| key_err("limits", "max_memory_gb", r))?;
         let h = p.boundary_spacing.unwrap_or(1.1 * p.d0);
-        self.check_thickness(&spec, h)?;
         if size {
             let explicit = self.solver.stepper == tables::StepperName::Explicit;
             crate::limits::SizeEstimate::of_specimen(&spec, &fuller, va, h, !explicit)
@@ -347,6 +346,7 @@ impl Scene {
                 .map_err(|r| key_err("limits", "max_memory_gb", r))?;
         }
         self.check_run_tables()?;
+        self.check_thickness(&spec, h)?;
         if let Some(m) = &self.material
             && let Err(e) = m.resolve()
         {
