@@ -25,7 +25,12 @@ fn main() {
     let dir = std::env::temp_dir().join(format!("ldpm-fuzz-example-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("scratch directory");
     std::panic::set_hook(Box::new(|_| {}));
-    let names = ["scene + --set", "node/tet CSV", "Matrix Market", "Workbench"];
+    let names = [
+        "scene + --set",
+        "node/tet CSV",
+        "Matrix Market",
+        "Workbench",
+    ];
     let mut count = [0usize; 4];
     let mut seconds = [0.0f64; 4];
     let mut slowest = (0.0f64, String::new());
@@ -36,7 +41,10 @@ fn main() {
         let t = Instant::now();
         let (input, r) = match kind {
             0 => {
-                let c = corpus::scene_case().new_tree(&mut runner).unwrap().current();
+                let c = corpus::scene_case()
+                    .new_tree(&mut runner)
+                    .unwrap()
+                    .current();
                 let r = catch_unwind(AssertUnwindSafe(|| corpus::run_scene(&c)));
                 (format!("{c:?}"), r)
             }
@@ -51,7 +59,10 @@ fn main() {
                 (format!("{c:?}"), r)
             }
             _ => {
-                let c = corpus::workbench_case().new_tree(&mut runner).unwrap().current();
+                let c = corpus::workbench_case()
+                    .new_tree(&mut runner)
+                    .unwrap()
+                    .current();
                 let r = catch_unwind(AssertUnwindSafe(|| corpus::run_workbench(&dir, &c)));
                 (format!("{c:?}"), r)
             }
@@ -60,7 +71,14 @@ fn main() {
         count[kind] += 1;
         seconds[kind] += dt;
         if dt > slowest.0 {
-            slowest = (dt, format!("{}: {}", names[kind], input.chars().take(300).collect::<String>()));
+            slowest = (
+                dt,
+                format!(
+                    "{}: {}",
+                    names[kind],
+                    input.chars().take(300).collect::<String>()
+                ),
+            );
         }
         if r.is_err() {
             failures.push(format!("{}: {input}", names[kind]));
@@ -68,7 +86,10 @@ fn main() {
     }
     let total = t0.elapsed().as_secs_f64();
     let _ = std::fs::remove_dir_all(&dir);
-    println!("fuzz_inputs: {cases} cases (seed {seed}) in {total:.2} s: {:.0} cases/s", cases as f64 / total);
+    println!(
+        "fuzz_inputs: {cases} cases (seed {seed}) in {total:.2} s: {:.0} cases/s",
+        cases as f64 / total
+    );
     for k in 0..4 {
         println!(
             "  {:14} {:>8} cases, {:>9.0} cases/s",

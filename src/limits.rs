@@ -94,7 +94,13 @@ impl SizeEstimate {
         let v = specimen.analytic_volume();
         let particles = fuller.expected_count(fuller.simulated_volume(aggregate_fraction, v));
         let boundary = BOUNDARY_DENSITY * surface_area(specimen) / (spacing * spacing);
-        let sanitize = |x: f64| if x.is_nan() { f64::INFINITY } else { x.max(0.0) };
+        let sanitize = |x: f64| {
+            if x.is_nan() {
+                f64::INFINITY
+            } else {
+                x.max(0.0)
+            }
+        };
         Self::of_nodes(sanitize(particles), sanitize(boundary), factorized)
     }
 

@@ -212,8 +212,10 @@ fn centroid_overlaps(mesh: &TetMesh) -> Result<(), MeshError> {
     let h = (edge / nt as f64).max(f64::MIN_POSITIVE);
     // Cells per axis, capped so the grid has at most about 8 cells per tet.
     let cap = ((8 * nt) as f64).cbrt().ceil().max(1.0);
-    let dims: [usize; 3] = std::array::from_fn(|k| ((hi[k] - lo[k]) / h).ceil().clamp(1.0, cap) as usize);
-    let size: [f64; 3] = std::array::from_fn(|k| ((hi[k] - lo[k]) / dims[k] as f64).max(f64::MIN_POSITIVE));
+    let dims: [usize; 3] =
+        std::array::from_fn(|k| ((hi[k] - lo[k]) / h).ceil().clamp(1.0, cap) as usize);
+    let size: [f64; 3] =
+        std::array::from_fn(|k| ((hi[k] - lo[k]) / dims[k] as f64).max(f64::MIN_POSITIVE));
     let idx = |p: &[f64; 3], k: usize| -> usize {
         (((p[k] - lo[k]) / size[k]).floor().max(0.0) as usize).min(dims[k] - 1)
     };

@@ -65,86 +65,422 @@ fn cases() -> Vec<Case> {
     let mut v = Vec::new();
     let size = "size = [30.0, 30.0, 30.0]";
     // Absurd sizes: refused by the estimate, naming the limit and its override.
-    scene_cases("1e308 mm prism", rep(CUBE, size, "size = [1e308, 1e308, 1e308]"), "limits.max_memory_gb", &all, &mut v);
-    scene_cases("1e5 mm prism", rep(CUBE, size, "size = [1e5, 1e5, 1e5]"), "limits.max_memory_gb", &all, &mut v);
-    scene_cases("d0 = 1e-6", rep(CUBE, "d0 = 4.0", "d0 = 1e-6"), "limits.max_memory_gb", &all, &mut v);
-    scene_cases("boundary_spacing = 0.001", rep(CUBE, "fuller_n = 0.5", "fuller_n = 0.5\nboundary_spacing = 0.001"), "limits.max_memory_gb", &all, &mut v);
-    scene_cases("huge cylinder", rep(CUBE, "shape = \"prism\"\nsize = [30.0, 30.0, 30.0]", "shape = \"cylinder\"\ndiameter = 1e300\nheight = 30.0"), "limits.max_memory_gb", &[Run, Expand, Mesh], &mut v);
-    scene_cases("1e6 mm beam", rep(BEAM, "depth = 50.0", "depth = 1e6"), "limits.max_memory_gb", &[Run, Mesh], &mut v);
-    scene_cases("a bad limit", format!("{CUBE}[limits]\nmax_memory_gb = -1.0\n"), "max_memory_gb", &[Run, Mesh], &mut v);
+    scene_cases(
+        "1e308 mm prism",
+        rep(CUBE, size, "size = [1e308, 1e308, 1e308]"),
+        "limits.max_memory_gb",
+        &all,
+        &mut v,
+    );
+    scene_cases(
+        "1e5 mm prism",
+        rep(CUBE, size, "size = [1e5, 1e5, 1e5]"),
+        "limits.max_memory_gb",
+        &all,
+        &mut v,
+    );
+    scene_cases(
+        "d0 = 1e-6",
+        rep(CUBE, "d0 = 4.0", "d0 = 1e-6"),
+        "limits.max_memory_gb",
+        &all,
+        &mut v,
+    );
+    scene_cases(
+        "boundary_spacing = 0.001",
+        rep(
+            CUBE,
+            "fuller_n = 0.5",
+            "fuller_n = 0.5\nboundary_spacing = 0.001",
+        ),
+        "limits.max_memory_gb",
+        &all,
+        &mut v,
+    );
+    scene_cases(
+        "huge cylinder",
+        rep(
+            CUBE,
+            "shape = \"prism\"\nsize = [30.0, 30.0, 30.0]",
+            "shape = \"cylinder\"\ndiameter = 1e300\nheight = 30.0",
+        ),
+        "limits.max_memory_gb",
+        &[Run, Expand, Mesh],
+        &mut v,
+    );
+    scene_cases(
+        "1e6 mm beam",
+        rep(BEAM, "depth = 50.0", "depth = 1e6"),
+        "limits.max_memory_gb",
+        &[Run, Mesh],
+        &mut v,
+    );
+    scene_cases(
+        "a bad limit",
+        format!("{CUBE}[limits]\nmax_memory_gb = -1.0\n"),
+        "max_memory_gb",
+        &[Run, Mesh],
+        &mut v,
+    );
     // Sieve and specimen.
-    scene_cases("d0 = da", rep(CUBE, "d0 = 4.0\nda = 6.0", "d0 = 6.0\nda = 6.0"), "da", &all, &mut v);
-    scene_cases("fuller_n = 1e-300", rep(CUBE, "fuller_n = 0.5", "fuller_n = 1e-300"), "fuller_n", &[Run, Mesh], &mut v);
-    scene_cases("too thin", rep(CUBE, size, "size = [30.0, 30.0, 1.0]"), "specimen.size", &[Run, Expand, Mesh, Jacobian], &mut v);
-    scene_cases("thin beam", rep(BEAM, "depth = 50.0", "depth = 50.0\nthickness = 0.1"), "specimen.thickness", &[Mesh, Jacobian], &mut v);
+    scene_cases(
+        "d0 = da",
+        rep(CUBE, "d0 = 4.0\nda = 6.0", "d0 = 6.0\nda = 6.0"),
+        "da",
+        &all,
+        &mut v,
+    );
+    scene_cases(
+        "fuller_n = 1e-300",
+        rep(CUBE, "fuller_n = 0.5", "fuller_n = 1e-300"),
+        "fuller_n",
+        &[Run, Mesh],
+        &mut v,
+    );
+    scene_cases(
+        "too thin",
+        rep(CUBE, size, "size = [30.0, 30.0, 1.0]"),
+        "specimen.size",
+        &[Run, Expand, Mesh, Jacobian],
+        &mut v,
+    );
+    scene_cases(
+        "thin beam",
+        rep(BEAM, "depth = 50.0", "depth = 50.0\nthickness = 0.1"),
+        "specimen.thickness",
+        &[Mesh, Jacobian],
+        &mut v,
+    );
     // Law inputs outside any concrete's range.
     let p = |k: &str, val: &str| {
         let lines: Vec<String> = TALK_INLINE
             .lines()
-            .map(|l| if l.starts_with(&format!("{k} = ")) { format!("{k} = {val}") } else { l.to_string() })
+            .map(|l| {
+                if l.starts_with(&format!("{k} = ")) {
+                    format!("{k} = {val}")
+                } else {
+                    l.to_string()
+                }
+            })
             .collect();
         talk(&lines.join("\n"))
     };
-    scene_cases("E0 = 1e308", p("E0", "1e308"), "E0", &[Run, Expand, Jacobian], &mut v);
-    scene_cases("E0 = 1e-300", p("E0", "1e-300"), "E0", &[Run, Jacobian], &mut v);
-    scene_cases("sigma_t = 1e6", p("sigma_t", "1e6"), "sigma_t", &[Run, Jacobian], &mut v);
-    scene_cases("G_t = 1e300", p("G_t", "1e300"), "G_t", &[Run, Expand], &mut v);
+    scene_cases(
+        "E0 = 1e308",
+        p("E0", "1e308"),
+        "E0",
+        &[Run, Expand, Jacobian],
+        &mut v,
+    );
+    scene_cases(
+        "E0 = 1e-300",
+        p("E0", "1e-300"),
+        "E0",
+        &[Run, Jacobian],
+        &mut v,
+    );
+    scene_cases(
+        "sigma_t = 1e6",
+        p("sigma_t", "1e6"),
+        "sigma_t",
+        &[Run, Jacobian],
+        &mut v,
+    );
+    scene_cases(
+        "G_t = 1e300",
+        p("G_t", "1e300"),
+        "G_t",
+        &[Run, Expand],
+        &mut v,
+    );
     scene_cases("G_s = 0", p("G_s", "0.0"), "G_s", &[Run], &mut v);
-    scene_cases("sigma_c0 = 1e9", p("sigma_c0", "1e9"), "sigma_c0", &[Run], &mut v);
-    scene_cases("missing law key", talk("E0 = 40000.0"), "material", &[Run, Jacobian], &mut v);
+    scene_cases(
+        "sigma_c0 = 1e9",
+        p("sigma_c0", "1e9"),
+        "sigma_c0",
+        &[Run],
+        &mut v,
+    );
+    scene_cases(
+        "missing law key",
+        talk("E0 = 40000.0"),
+        "material",
+        &[Run, Jacobian],
+        &mut v,
+    );
     // Scene files that are not scenes.
-    scene_cases("binary", "\u{0}\u{1}\u{2}".into(), "s.toml", &[Run, Expand, Mesh, Jacobian, Elastic], &mut v);
-    scene_cases("empty", String::new(), "specimen", &[Run, Mesh, Jacobian, Elastic], &mut v);
-    scene_cases("unknown table", format!("{CUBE}[limitz]\nx = 1\n"), "limitz", &[Mesh, Jacobian], &mut v);
-    scene_cases("workbench family missing", rep(CUBE, "[output]", "[mesh]\nworkbench = \"nowhere/x\"\n[output]"), "mesh.workbench", &[Run], &mut v);
-    for (name, path) in [("/dev/zero", "/dev/zero"), ("a directory", "/"), ("a missing file", "/nonexistent/s.toml")] {
+    scene_cases(
+        "binary",
+        "\u{0}\u{1}\u{2}".into(),
+        "s.toml",
+        &[Run, Expand, Mesh, Jacobian, Elastic],
+        &mut v,
+    );
+    scene_cases(
+        "empty",
+        String::new(),
+        "specimen",
+        &[Run, Mesh, Jacobian, Elastic],
+        &mut v,
+    );
+    scene_cases(
+        "unknown table",
+        format!("{CUBE}[limitz]\nx = 1\n"),
+        "limitz",
+        &[Mesh, Jacobian],
+        &mut v,
+    );
+    scene_cases(
+        "workbench family missing",
+        rep(
+            CUBE,
+            "[output]",
+            "[mesh]\nworkbench = \"nowhere/x\"\n[output]",
+        ),
+        "mesh.workbench",
+        &[Run],
+        &mut v,
+    );
+    for (name, path) in [
+        ("/dev/zero", "/dev/zero"),
+        ("a directory", "/"),
+        ("a missing file", "/nonexistent/s.toml"),
+    ] {
         for cmd in [Run, Expand, Mesh, Jacobian, Elastic] {
-            v.push(Case { name: format!("{cmd:?}: scene is {name}"), cmd, files: vec![], args: vec![format!("SCENE={path}")], key: path });
+            v.push(Case {
+                name: format!("{cmd:?}: scene is {name}"),
+                cmd,
+                files: vec![],
+                args: vec![format!("SCENE={path}")],
+                key: path,
+            });
         }
     }
     // Overrides.
-    for (o, key) in [("particles.d0=1e-6", "max_memory_gb"), ("specimen.size=[1e308,1e308,1e308]", "max_memory_gb"), ("limits.max_memory_gb=0", "max_memory_gb"), ("particles.da=4.0", "da"), ("limits.max_gb=1", "max_gb")] {
+    for (o, key) in [
+        ("particles.d0=1e-6", "max_memory_gb"),
+        ("specimen.size=[1e308,1e308,1e308]", "max_memory_gb"),
+        ("limits.max_memory_gb=0", "max_memory_gb"),
+        ("particles.da=4.0", "da"),
+        ("limits.max_gb=1", "max_gb"),
+    ] {
         for cmd in [Run, Expand, Mesh] {
-            v.push(Case { name: format!("{cmd:?}: --set {o}"), cmd, files: vec![("s.toml", CUBE.into())], args: vec!["--set".into(), o.into()], key });
+            v.push(Case {
+                name: format!("{cmd:?}: --set {o}"),
+                cmd,
+                files: vec![("s.toml", CUBE.into())],
+                args: vec!["--set".into(), o.into()],
+                key,
+            });
         }
     }
     // The output directory is a file.
     for cmd in [Run, Mesh, Jacobian] {
-        v.push(Case { name: format!("{cmd:?}: --out is a file"), cmd, files: vec![("s.toml", CUBE.into()), ("outfile", String::new())], args: vec!["OUT=outfile".into()], key: "--out" });
+        v.push(Case {
+            name: format!("{cmd:?}: --out is a file"),
+            cmd,
+            files: vec![("s.toml", CUBE.into()), ("outfile", String::new())],
+            args: vec!["OUT=outfile".into()],
+            key: "--out",
+        });
     }
     // Command options.
-    for (a, key) in [(&["--block", "--cells", "2000"][..], "--cells"), (&["--block", "--cells", "18446744073709551615"][..], "--cells"), (&["--block", "--cells", "0"][..], "--block"), (&["--block", "--size", "1e308"][..], "--size"), (&["--block", "--jitter", "5"][..], "jitter"), (&["--e0", "1e308"][..], "--e0"), (&["--alpha", "7"][..], "--alpha"), (&["--block", "--set", "limits.max_memory_gb=nan"][..], "max_memory_gb")] {
-        v.push(Case { name: format!("elastic {}", a.join(" ")), cmd: Elastic, files: vec![], args: a.iter().map(|s| s.to_string()).collect(), key });
+    for (a, key) in [
+        (&["--block", "--cells", "2000"][..], "--cells"),
+        (
+            &["--block", "--cells", "18446744073709551615"][..],
+            "--cells",
+        ),
+        (&["--block", "--cells", "0"][..], "--block"),
+        (&["--block", "--size", "1e308"][..], "--size"),
+        (&["--block", "--jitter", "5"][..], "jitter"),
+        (&["--e0", "1e308"][..], "--e0"),
+        (&["--alpha", "7"][..], "--alpha"),
+        (
+            &["--block", "--set", "limits.max_memory_gb=nan"][..],
+            "max_memory_gb",
+        ),
+    ] {
+        v.push(Case {
+            name: format!("elastic {}", a.join(" ")),
+            cmd: Elastic,
+            files: vec![],
+            args: a.iter().map(|s| s.to_string()).collect(),
+            key,
+        });
     }
-    v.push(Case { name: "elastic: a cylinder".into(), cmd: Elastic, files: vec![("s.toml", rep(CUBE, "shape = \"prism\"\nsize = [30.0, 30.0, 30.0]", "shape = \"cylinder\"\ndiameter = 30.0\nheight = 30.0"))], args: vec![], key: "specimen.shape" });
-    v.push(Case { name: "elastic: a talk law".into(), cmd: Elastic, files: vec![("s.toml", CUBE.into())], args: vec![], key: "material.law" });
-    for (a, key) in [(&["--scale", "nan"][..], "--scale"), (&["--scale", "1e308"][..], "--scale"), (&["--chunk", "3"][..], "--chunk"), (&["--order", "zzz"][..], "--order"), (&["--scheme", "zzz"][..], "--scheme"), (&["--tabu", "99999999999"][..], "--tabu")] {
-        v.push(Case { name: format!("jacobian {}", a.join(" ")), cmd: Jacobian, files: vec![("s.toml", BEAM.into())], args: a.iter().map(|s| s.to_string()).collect(), key });
+    v.push(Case {
+        name: "elastic: a cylinder".into(),
+        cmd: Elastic,
+        files: vec![(
+            "s.toml",
+            rep(
+                CUBE,
+                "shape = \"prism\"\nsize = [30.0, 30.0, 30.0]",
+                "shape = \"cylinder\"\ndiameter = 30.0\nheight = 30.0",
+            ),
+        )],
+        args: vec![],
+        key: "specimen.shape",
+    });
+    v.push(Case {
+        name: "elastic: a talk law".into(),
+        cmd: Elastic,
+        files: vec![("s.toml", CUBE.into())],
+        args: vec![],
+        key: "material.law",
+    });
+    for (a, key) in [
+        (&["--scale", "nan"][..], "--scale"),
+        (&["--scale", "1e308"][..], "--scale"),
+        (&["--chunk", "3"][..], "--chunk"),
+        (&["--order", "zzz"][..], "--order"),
+        (&["--scheme", "zzz"][..], "--scheme"),
+        (&["--tabu", "99999999999"][..], "--tabu"),
+    ] {
+        v.push(Case {
+            name: format!("jacobian {}", a.join(" ")),
+            cmd: Jacobian,
+            files: vec![("s.toml", BEAM.into())],
+            args: a.iter().map(|s| s.to_string()).collect(),
+            key,
+        });
     }
     v.push(Case { name: "jacobian: no material".into(), cmd: Jacobian, files: vec![("s.toml", rep(BEAM, "[material]\nlaw = \"talk\"\nparams = \"three_point_bending\"\neffects = [\"fracture\"]\n", ""))], args: vec![], key: "material" });
-    v.push(Case { name: "mesh --name a/b".into(), cmd: Mesh, files: vec![("s.toml", BEAM.into())], args: vec!["--format".into(), "workbench".into(), "--name".into(), "a/b".into()], key: "--name" });
+    v.push(Case {
+        name: "mesh --name a/b".into(),
+        cmd: Mesh,
+        files: vec![("s.toml", BEAM.into())],
+        args: vec![
+            "--format".into(),
+            "workbench".into(),
+            "--name".into(),
+            "a/b".into(),
+        ],
+        key: "--name",
+    });
     // ldpm material: lengths, paths, parameter files, output.
-    let m = |name: &str, files: Vec<(&'static str, String)>, args: &[&str], key: &'static str| Case { name: format!("material {name}"), cmd: Material, files, args: args.iter().map(|s| s.to_string()).collect(), key };
+    let m =
+        |name: &str, files: Vec<(&'static str, String)>, args: &[&str], key: &'static str| Case {
+            name: format!("material {name}"),
+            cmd: Material,
+            files,
+            args: args.iter().map(|s| s.to_string()).collect(),
+            key,
+        };
     let gp = || vec![("p.csv", GOOD_PATH.to_string())];
     v.push(m("--length 1e308", gp(), &["--length", "1e308"], "length"));
-    v.push(m("--length 1e-300", gp(), &["--length", "1e-300"], "length"));
+    v.push(m(
+        "--length 1e-300",
+        gp(),
+        &["--length", "1e-300"],
+        "length",
+    ));
     v.push(m("--length nan", gp(), &["--length", "nan"], "length"));
-    v.push(m("cusatis --length 1e308", gp(), &["--law", "cusatis2011", "--params", "chrono_benchmark", "--length", "1e308"], "length"));
-    v.push(m("--path /dev/zero", vec![], &["--path", "/dev/zero"], "/dev/zero"));
-    v.push(m("--path missing", vec![], &["--path", "/nonexistent.csv"], "/nonexistent.csv"));
+    v.push(m(
+        "cusatis --length 1e308",
+        gp(),
+        &[
+            "--law",
+            "cusatis2011",
+            "--params",
+            "chrono_benchmark",
+            "--length",
+            "1e308",
+        ],
+        "length",
+    ));
+    v.push(m(
+        "--path /dev/zero",
+        vec![],
+        &["--path", "/dev/zero"],
+        "/dev/zero",
+    ));
+    v.push(m(
+        "--path missing",
+        vec![],
+        &["--path", "/nonexistent.csv"],
+        "/nonexistent.csv",
+    ));
     v.push(m("--path a directory", vec![], &["--path", "/"], "--path"));
-    v.push(m("empty path", vec![("p.csv", String::new())], &[], "p.csv"));
-    v.push(m("header only", vec![("p.csv", "eps_n,eps_m,eps_l\n".into())], &[], "p.csv"));
-    v.push(m("unknown column", vec![("p.csv", "a,b,c\n1,2,3\n".into())], &[], "`a`"));
-    v.push(m("short row", vec![("p.csv", "eps_n,eps_m,eps_l\n1,2\n".into())], &[], "line 2"));
-    v.push(m("nan strain", vec![("p.csv", "eps_n,eps_m,eps_l\nnan,0,0\n".into())], &[], "eps_n"));
-    v.push(m("not a number", vec![("p.csv", "eps_n,eps_m,eps_l\nabc,0,0\n".into())], &[], "eps_n"));
-    v.push(m("params file missing", gp(), &["--params", "nope.toml"], "nope.toml"));
-    v.push(m("params file /dev/zero", gp(), &["--params", "/dev/zero"], "/dev/zero"));
-    v.push(m("params E0 = 1e308", vec![("p.csv", GOOD_PATH.into()), ("q.toml", TALK_INLINE.replace("E0 = 40000.0", "E0 = 1e308"))], &["--params", "@q.toml"], "E0"));
-    v.push(m("params G_t = 1e-300", vec![("p.csv", GOOD_PATH.into()), ("q.toml", TALK_INLINE.replace("G_t = 0.03", "G_t = 1e-300"))], &["--params", "@q.toml"], "G_t"));
-    v.push(m("unknown parameter set", gp(), &["--params", "nope"], "nope"));
-    v.push(m("--out in a missing directory", gp(), &["--out", "/nonexistent/o.csv"], "--out"));
+    v.push(m(
+        "empty path",
+        vec![("p.csv", String::new())],
+        &[],
+        "p.csv",
+    ));
+    v.push(m(
+        "header only",
+        vec![("p.csv", "eps_n,eps_m,eps_l\n".into())],
+        &[],
+        "p.csv",
+    ));
+    v.push(m(
+        "unknown column",
+        vec![("p.csv", "a,b,c\n1,2,3\n".into())],
+        &[],
+        "`a`",
+    ));
+    v.push(m(
+        "short row",
+        vec![("p.csv", "eps_n,eps_m,eps_l\n1,2\n".into())],
+        &[],
+        "line 2",
+    ));
+    v.push(m(
+        "nan strain",
+        vec![("p.csv", "eps_n,eps_m,eps_l\nnan,0,0\n".into())],
+        &[],
+        "eps_n",
+    ));
+    v.push(m(
+        "not a number",
+        vec![("p.csv", "eps_n,eps_m,eps_l\nabc,0,0\n".into())],
+        &[],
+        "eps_n",
+    ));
+    v.push(m(
+        "params file missing",
+        gp(),
+        &["--params", "nope.toml"],
+        "nope.toml",
+    ));
+    v.push(m(
+        "params file /dev/zero",
+        gp(),
+        &["--params", "/dev/zero"],
+        "/dev/zero",
+    ));
+    v.push(m(
+        "params E0 = 1e308",
+        vec![
+            ("p.csv", GOOD_PATH.into()),
+            ("q.toml", TALK_INLINE.replace("E0 = 40000.0", "E0 = 1e308")),
+        ],
+        &["--params", "@q.toml"],
+        "E0",
+    ));
+    v.push(m(
+        "params G_t = 1e-300",
+        vec![
+            ("p.csv", GOOD_PATH.into()),
+            ("q.toml", TALK_INLINE.replace("G_t = 0.03", "G_t = 1e-300")),
+        ],
+        &["--params", "@q.toml"],
+        "G_t",
+    ));
+    v.push(m(
+        "unknown parameter set",
+        gp(),
+        &["--params", "nope"],
+        "nope",
+    ));
+    v.push(m(
+        "--out in a missing directory",
+        gp(),
+        &["--out", "/nonexistent/o.csv"],
+        "--out",
+    ));
     v.push(m("--out a directory", gp(), &["--out", "@."], "--out"));
     v
 }
@@ -180,13 +516,20 @@ fn command(c: &Case, dir: &Path) -> (Command, Option<PathBuf>) {
             Some(out)
         }
         Cmd::Jacobian => {
-            let backend = if args.iter().any(|a| a == "--chunk") { "ad" } else { "colored_ad" };
+            let backend = if args.iter().any(|a| a == "--chunk") {
+                "ad"
+            } else {
+                "colored_ad"
+            };
             cmd.args(["jacobian", &scene, "--backend", backend, "--out", &out_s]);
             Some(out)
         }
         Cmd::Elastic => {
             cmd.arg("elastic");
-            if !args.iter().any(|a| a == "--block") && (c.files.iter().any(|f| f.0 == "s.toml") || c.args.iter().any(|a| a.starts_with("SCENE="))) {
+            if !args.iter().any(|a| a == "--block")
+                && (c.files.iter().any(|f| f.0 == "s.toml")
+                    || c.args.iter().any(|a| a.starts_with("SCENE=")))
+            {
                 cmd.arg(&scene);
             }
             None
@@ -233,7 +576,10 @@ fn malformed_inputs_exit_2_naming_the_key_and_leave_no_output() {
         for (f, text) in &c.files {
             std::fs::write(dir.join(f), text).unwrap();
         }
-        let before: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let before: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
         let (mut cmd, out) = command(c, &dir);
         let t = std::time::Instant::now();
         let o = cmd.output().unwrap();
@@ -246,7 +592,11 @@ fn malformed_inputs_exit_2_naming_the_key_and_leave_no_output() {
             why.push(format!("message does not name `{}`", c.key));
         }
         // Rust debug forms: `Os { code: …, kind: … }`, `Some(…)`, struct braces.
-        if err.contains("panicked") || err.contains("Os {") || err.contains("kind: ") || err.contains("Some(") {
+        if err.contains("panicked")
+            || err.contains("Os {")
+            || err.contains("kind: ")
+            || err.contains("Some(")
+        {
             why.push("panic or debug form".into());
         }
         if let Some(out) = &out
@@ -255,15 +605,30 @@ fn malformed_inputs_exit_2_naming_the_key_and_leave_no_output() {
         {
             why.push(format!("{} left behind", out.display()));
         }
-        let after: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let after: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
         if after.len() != before.len() {
             why.push(format!("files left in the case directory: {after:?}"));
         }
         if !why.is_empty() {
-            failures.push(format!("{} ({:.1} s): {}: {}", c.name, t.elapsed().as_secs_f64(), why.join("; "), err.trim()));
+            failures.push(format!(
+                "{} ({:.1} s): {}: {}",
+                c.name,
+                t.elapsed().as_secs_f64(),
+                why.join("; "),
+                err.trim()
+            ));
         }
     }
-    assert!(failures.is_empty(), "{} of {} cases:\n{}", failures.len(), all.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases:\n{}",
+        failures.len(),
+        all.len(),
+        failures.join("\n")
+    );
     let _ = std::fs::remove_dir_all(&root);
 }
 
@@ -285,19 +650,30 @@ fn write_mesh(dir: &Path, nodes: &[[f64; 3]], tets: &[[u32; 4]]) -> (PathBuf, Pa
 }
 
 /// Two tets sharing the face (0, 1, 2), apexes on opposite sides: a valid mesh.
-const NODES: [[f64; 3]; 5] = [[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [0.0, 10.0, 0.0], [2.0, 2.0, 10.0], [2.0, 2.0, -10.0]];
+const NODES: [[f64; 3]; 5] = [
+    [0.0, 0.0, 0.0],
+    [10.0, 0.0, 0.0],
+    [0.0, 10.0, 0.0],
+    [2.0, 2.0, 10.0],
+    [2.0, 2.0, -10.0],
+];
 
 #[test]
 fn imported_meshes_with_duplicates_or_overlaps_are_refused_naming_file_and_line() {
     let d = std::env::temp_dir().join(format!("ldpm-bad-mesh-{}", std::process::id()));
     let read = |nodes: &[[f64; 3]], tets: &[[u32; 4]]| {
         let (n, t) = write_mesh(&d, nodes, tets);
-        ldpm::TetMesh::read_csv(&n, &t).map(|_| ()).map_err(|e| e.to_string())
+        ldpm::TetMesh::read_csv(&n, &t)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
     };
     read(&NODES, &[[0, 1, 2, 3], [0, 1, 2, 4]]).unwrap();
     // A duplicate tet (another vertex order), line 3 of tets.csv.
     let e = read(&NODES[..4], &[[0, 1, 2, 3], [3, 2, 1, 0]]).unwrap_err();
-    assert!(e.contains("tets.csv") && e.contains("line 3") && e.contains("duplicate"), "{e}");
+    assert!(
+        e.contains("tets.csv") && e.contains("line 3") && e.contains("duplicate"),
+        "{e}"
+    );
     // Both apexes on the same side of the shared face: the tets overlap.
     let mut n = NODES;
     n[4] = [1.0, 1.0, 5.0];
@@ -315,7 +691,10 @@ fn imported_meshes_with_duplicates_or_overlaps_are_refused_naming_file_and_line(
     let mut n = NODES.to_vec();
     n.push([10.0 + 1e-12, 0.0, 0.0]);
     let e = read(&n, &[[0, 1, 2, 3], [0, 5, 2, 4]]).unwrap_err();
-    assert!(e.contains("nodes.csv") && e.contains("line 7") && e.contains("duplicate of node 1"), "{e}");
+    assert!(
+        e.contains("nodes.csv") && e.contains("line 7") && e.contains("duplicate of node 1"),
+        "{e}"
+    );
     // A face in three tets.
     let mut n = NODES.to_vec();
     n.push([-3.0, -3.0, 1.0]);

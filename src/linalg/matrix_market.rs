@@ -60,6 +60,7 @@ pub fn read_matrix_market(path: &Path) -> Result<(SparsityPattern, Vec<f64>), Mo
         ));
     }
     let mut size: Option<(usize, usize)> = None;
+    let mut size_line = 0;
     let mut triplets: Vec<(usize, usize, f64)> = Vec::new();
     let mut offset = header.len() + 1;
     for (i, line) in lines {
@@ -96,16 +97,8 @@ pub fn read_matrix_market(path: &Path) -> Result<(SparsityPattern, Vec<f64>), Mo
                         ),
                     ));
                 }
-                if r > nnz {
-                    return Err(bad(
-                        i,
-                        &format!(
-                            "{r} rows for {nnz} entries: a row or column is empty (structurally \
-                             singular)"
-                        ),
-                    ));
-                }
                 size = Some((r, nnz));
+                size_line = i;
                 triplets.reserve(nnz);
             }
             Some((n, _)) => {
@@ -132,6 +125,15 @@ pub fn read_matrix_market(path: &Path) -> Result<(SparsityPattern, Vec<f64>), Mo
             &format!(
                 "size line announces {nnz} entries, file has {}",
                 triplets.len()
+            ),
+        ));
+    }
+    // Checked before the columns are allocated from `n`.
+    if n > nnz {
+        return Err(bad(
+            size_line,
+            &format!(
+                "{n} rows for {nnz} entries: a row or column is empty (structurally singular)"
             ),
         ));
     }

@@ -54,19 +54,44 @@ fn check(name: &'static str, v: f64, ok: bool, reason: &'static str) -> Result<(
 ///   1–100 mm apart → [1e-3, 1e4] mm.
 pub mod ranges {
     pub type Range = (f64, f64, &'static str);
-    pub const E0: Range = (1e3, 1e6, "must be in [1e3, 1e6] MPa (concretes: E0 ≈ 1.5 E, 8e3 to 1.2e5)");
-    pub const SIGMA_T: Range = (0.05, 200.0, "must be in [0.05, 200] MPa (concretes: 1 to 15)");
-    pub const SIGMA_C0: Range = (1.0, 5000.0, "must be in [1, 5000] MPa (concretes: 20 to 300)");
-    pub const G_T: Range = (1e-5, 10.0, "must be in [1e-5, 10] N/mm (concrete facets: 0.001 to 0.1)");
-    pub const G_S: Range = (1e-5, 1000.0, "must be in [1e-5, 1000] N/mm (concrete facets: 0.01 to 1)");
+    pub const E0: Range = (
+        1e3,
+        1e6,
+        "must be in [1e3, 1e6] MPa (concretes: E0 ≈ 1.5 E, 8e3 to 1.2e5)",
+    );
+    pub const SIGMA_T: Range = (
+        0.05,
+        200.0,
+        "must be in [0.05, 200] MPa (concretes: 1 to 15)",
+    );
+    pub const SIGMA_C0: Range = (
+        1.0,
+        5000.0,
+        "must be in [1, 5000] MPa (concretes: 20 to 300)",
+    );
+    pub const G_T: Range = (
+        1e-5,
+        10.0,
+        "must be in [1e-5, 10] N/mm (concrete facets: 0.001 to 0.1)",
+    );
+    pub const G_S: Range = (
+        1e-5,
+        1000.0,
+        "must be in [1e-5, 1000] N/mm (concrete facets: 0.01 to 1)",
+    );
     pub const L_T: Range = (0.1, 1e6, "must be in [0.1, 1e6] mm (concretes: 100 to 500)");
-    pub const SIGMA_S_OVER_SIGMA_T: Range = (0.1, 100.0, "must be in [0.1, 100] (concretes: 2 to 10)");
+    pub const SIGMA_S_OVER_SIGMA_T: Range =
+        (0.1, 100.0, "must be in [0.1, 100] (concretes: 2 to 10)");
     pub const EXPONENT: Range = (1e-6, 20.0, "must be in (0, 20] (calibrations: 0.1 to 2.2)");
     pub const KAPPA: Range = (0.0, 100.0, "must be in [0, 100] (calibrations: 0.1 to 5)");
     pub const MODULUS_RATIO: Range = (0.0, 10.0, "must be in [0, 10] (calibrations: 0 to 1)");
     pub const FRICTION: Range = (0.0, 10.0, "must be in [0, 10] (calibrations: 0.2 to 0.5)");
     pub const SIGMA_N0: Range = (1e-6, 1e5, "must be in (0, 1e5] MPa (calibrations: 600)");
-    pub const LENGTH: Range = (1e-3, 1e4, "must be in [1e-3, 1e4] mm (facets join particle centres 1 to 100 mm apart)");
+    pub const LENGTH: Range = (
+        1e-3,
+        1e4,
+        "must be in [1e-3, 1e4] mm (facets join particle centres 1 to 100 mm apart)",
+    );
 }
 
 fn in_range(name: &'static str, v: f64, r: ranges::Range) -> Result<(), MaterialError> {

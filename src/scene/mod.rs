@@ -385,7 +385,11 @@ impl Scene {
                 thickness,
                 length,
                 ..
-            } => vec![("depth", depth), ("thickness", thickness), ("length", length)],
+            } => vec![
+                ("depth", depth),
+                ("thickness", thickness),
+                ("length", length),
+            ],
         };
         for (k, v) in dims {
             if v < 2.0 * h {

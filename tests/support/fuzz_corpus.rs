@@ -18,9 +18,30 @@ pub const SCENES: [&str; 3] = [
 
 /// Values that break parsers and arithmetic.
 const NASTY: [&str; 24] = [
-    "0", "-0.0", "-1", "1e308", "-1e308", "1e-308", "5e-324", "nan", "inf", "-inf", "1e999",
-    "18446744073709551615", "-9223372036854775808", "4294967296", "\"\"", "\"x\"", "[]", "[1e308, 1e308, 1e308]",
-    "{}", "[[]]", "true", "0.001", "1e-6", "[1, 2, 3, 4]",
+    "0",
+    "-0.0",
+    "-1",
+    "1e308",
+    "-1e308",
+    "1e-308",
+    "5e-324",
+    "nan",
+    "inf",
+    "-inf",
+    "1e999",
+    "18446744073709551615",
+    "-9223372036854775808",
+    "4294967296",
+    "\"\"",
+    "\"x\"",
+    "[]",
+    "[1e308, 1e308, 1e308]",
+    "{}",
+    "[[]]",
+    "true",
+    "0.001",
+    "1e-6",
+    "[1, 2, 3, 4]",
 ];
 
 /// One edit of a text.
@@ -104,7 +125,9 @@ fn number_spans(s: &str) -> Vec<(usize, usize)> {
     while i < b.len() {
         if b[i].is_ascii_digit() {
             let a = i;
-            while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'.' || b[i] == b'-' || b[i] == b'+') {
+            while i < b.len()
+                && (b[i].is_ascii_alphanumeric() || b[i] == b'.' || b[i] == b'-' || b[i] == b'+')
+            {
                 i += 1;
             }
             out.push((a, i));
@@ -117,10 +140,22 @@ fn number_spans(s: &str) -> Vec<(usize, usize)> {
 
 /// Keys an override may target.
 const KEYS: [&str; 16] = [
-    "seed", "particles.d0", "particles.da", "particles.fuller_n", "particles.boundary_spacing",
-    "specimen.size", "specimen.depth", "specimen.shape", "material.params", "material.law",
-    "solver.tolerance", "solver.jacobian", "limits.max_memory_gb", "experiment.target",
-    "supports.0.fix", "a..b",
+    "seed",
+    "particles.d0",
+    "particles.da",
+    "particles.fuller_n",
+    "particles.boundary_spacing",
+    "specimen.size",
+    "specimen.depth",
+    "specimen.shape",
+    "material.params",
+    "material.law",
+    "solver.tolerance",
+    "solver.jacobian",
+    "limits.max_memory_gb",
+    "experiment.target",
+    "supports.0.fix",
+    "a..b",
 ];
 
 /// A scene text and its overrides.
@@ -162,7 +197,10 @@ const MTX: &str = "%%MatrixMarket matrix coordinate real general\n% c\n3 3 5\n1 
 
 /// A node/tet CSV pair.
 pub fn mesh_case() -> impl Strategy<Value = (String, String)> {
-    (prop::collection::vec(edit(), 0..4), prop::collection::vec(edit(), 0..4))
+    (
+        prop::collection::vec(edit(), 0..4),
+        prop::collection::vec(edit(), 0..4),
+    )
         .prop_map(|(a, b)| (apply(NODES, &a), apply(TETS, &b)))
 }
 
@@ -200,8 +238,6 @@ pub fn run_workbench(dir: &Path, (k, edits): &(usize, Vec<Edit>)) {
         let text = if i == *k { apply(&text, edits) } else { text };
         std::fs::write(dir.join(format!("f-data-{kind}.dat")), text).unwrap();
     }
-    let _ = ldpm::io::workbench::import(
-        &dir.join("f"),
-        &ldpm::io::workbench::FacetSource::AsWritten,
-    );
+    let _ =
+        ldpm::io::workbench::import(&dir.join("f"), &ldpm::io::workbench::FacetSource::AsWritten);
 }

@@ -61,10 +61,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     };
     let tess = if a.block {
         if !(a.size.is_finite() && a.size > 0.0 && a.size <= 1e5) {
-            return Err(bad(format!(
-                "--size {}: must be in (0, 1e5] mm",
-                a.size
-            )));
+            return Err(bad(format!("--size {}: must be in (0, 1e5] mm", a.size)));
         }
         let nodes = (a.cells as f64 + 1.0).powi(3);
         // The uniaxial test solves by conjugate gradients: no factorization.

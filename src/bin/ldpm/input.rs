@@ -31,8 +31,7 @@ pub fn mesh_of(
 
 /// The staging directory of `--out DIR`; an `--out` that cannot be a directory is bad input.
 pub fn stage(out: &Path) -> anyhow::Result<StagedDir> {
-    StagedDir::new(out)
-        .map_err(|e| InputError(format!("--out {}: {e}", out.display())).into())
+    StagedDir::new(out).map_err(|e| InputError(format!("--out {}: {e}", out.display())).into())
 }
 
 /// A scene given by path, with `--set` overrides, named as in errors.

@@ -384,7 +384,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let (scene, source) = crate::input::scene(&a.scene, &a.set)?;
     let seed = a.seed.unwrap_or(scene.seed);
     let material = scene.material.as_ref().ok_or_else(|| {
-        InputError(format!("{source}: key `material`: the scene has no [material] table"))
+        InputError(format!(
+            "{source}: key `material`: the scene has no [material] table"
+        ))
     })?;
     let law = material
         .resolve()

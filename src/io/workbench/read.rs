@@ -70,12 +70,13 @@ fn read_table(
     other_layout: Option<(usize, &str)>,
 ) -> Result<Table, WorkbenchError> {
     let file = path.display().to_string();
-    let text = crate::io::bounded::read_to_string(path, crate::io::bounded::Limit::Mesh).map_err(
-        |e| WorkbenchError::Io {
-            file: file.clone(),
-            source: e.into(),
-        },
-    )?;
+    let text =
+        crate::io::bounded::read_to_string(path, crate::io::bounded::Limit::Mesh).map_err(|e| {
+            WorkbenchError::Io {
+                file: file.clone(),
+                source: e.into(),
+            }
+        })?;
     let ncols = cols.len();
     let mut lines = Vec::new();
     let mut values = Vec::new();
