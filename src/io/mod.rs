@@ -4,8 +4,10 @@
 //! files, read and written ([`workbench`]).
 
 pub mod atomic;
+pub mod bounded;
 pub mod plot;
 pub mod response;
 pub mod series;
+pub mod staged;
 pub mod vtu;
 pub mod workbench;

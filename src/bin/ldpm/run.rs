@@ -134,6 +134,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if let Some((_, c)) = &resume {
         c.check_scene(&scene).map_err(input)?;
     }
+    if out.exists() && !out.is_dir() {
+        return Err(input(format!(
+            "--out {}: exists and is not a directory",
+            out.display()
+        )));
+    }
     let target = scene.run_tables().ok().map(|t| t.loading.target);
     if let Some(n) = scene.solver.threads.filter(|&n| n > 1) {
         // The facet loops run on rayon's global pool; results do not depend on its size. An
