@@ -159,7 +159,7 @@ pub struct CusatisHistory<Fr: Toggle, Co: Toggle> {
 impl<Fr: Toggle, Co: Toggle, Fc: Toggle> Cusatis2011<Fr, Co, Fc> {
     /// Validating constructor.
     pub fn new(params: CusatisParams) -> Result<Self, MaterialError> {
-        params.validate()?;
+        params.validate_domain()?;
         Ok(Self {
             params,
             alpha: params.alpha,

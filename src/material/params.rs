@@ -98,6 +98,30 @@ fn in_range(name: &'static str, v: f64, r: ranges::Range) -> Result<(), Material
     check(name, v, v >= r.0 && v <= r.1, r.2)
 }
 
+/// [`in_range`] when `physical`; otherwise only the domain of the formulas: finite, and positive
+/// (non-negative where the range starts at 0). The library's law constructors check the domain
+/// only, so a law can be built in any consistent units (m, Pa, … — tested by the unit-scaling hard
+/// case); scenes and parameter files, which are in N, mm and MPa, check the physical ranges.
+fn rng(physical: bool, name: &'static str, v: f64, r: ranges::Range) -> Result<(), MaterialError> {
+    if physical {
+        in_range(name, v, r)
+    } else if r.0 > 0.0 {
+        check(
+            name,
+            v,
+            v.is_finite() && v > 0.0,
+            "must be finite and positive",
+        )
+    } else {
+        check(
+            name,
+            v,
+            v.is_finite() && v >= 0.0,
+            "must be finite and non-negative",
+        )
+    }
+}
+
 fn from_toml<P: for<'de> Deserialize<'de>>(text: &str, what: &str) -> Result<P, MaterialError> {
     toml::from_str(text).map_err(|e| MaterialError::Invalid(format!("{what} parameters: {e}")))
 }
@@ -187,33 +211,44 @@ impl TalkParams {
     /// Check every parameter; the error names the first offending one. Besides the domain of the
     /// formulas, each parameter must lie in the physical range of any concrete ([`ranges`]).
     pub fn validate(&self) -> Result<(), MaterialError> {
+        self.check_inputs(true)
+    }
+
+    /// The domain of the formulas only (finite, positive), in any consistent units; what the law
+    /// constructors check (see [`validate`](Self::validate) for the physical ranges).
+    pub fn validate_domain(&self) -> Result<(), MaterialError> {
+        self.check_inputs(false)
+    }
+
+    fn check_inputs(&self, physical: bool) -> Result<(), MaterialError> {
         use ranges::*;
-        in_range("E0", self.e0, E0)?;
+        rng(physical, "E0", self.e0, E0)?;
         check(
             "alpha",
             self.alpha,
             self.alpha > 0.0 && self.alpha <= 1.0,
             "must be in (0, 1]",
         )?;
-        in_range("sigma_t", self.sigma_t, SIGMA_T)?;
-        in_range("G_t", self.g_t, G_T)?;
-        in_range("n_t", self.n_t, EXPONENT)?;
-        in_range(
+        rng(physical, "sigma_t", self.sigma_t, SIGMA_T)?;
+        rng(physical, "G_t", self.g_t, G_T)?;
+        rng(physical, "n_t", self.n_t, EXPONENT)?;
+        rng(
+            physical,
             "sigma_s_over_sigma_t",
             self.sigma_s_over_sigma_t,
             SIGMA_S_OVER_SIGMA_T,
         )?;
-        in_range("G_s", self.g_s, G_S)?;
-        in_range("sigma_c0", self.sigma_c0, SIGMA_C0)?;
+        rng(physical, "G_s", self.g_s, G_S)?;
+        rng(physical, "sigma_c0", self.sigma_c0, SIGMA_C0)?;
         check(
             "H_c0_over_E0",
             self.h_c0_over_e0,
             (0.0..1.0).contains(&self.h_c0_over_e0),
             "must be in [0, 1) (hardening slower than elastic loading)",
         )?;
-        in_range("kappa_c1", self.kappa_c1, KAPPA)?;
-        in_range("kappa_c2", self.kappa_c2, KAPPA)?;
-        in_range("n_c", self.n_c, EXPONENT)?;
+        rng(physical, "kappa_c1", self.kappa_c1, KAPPA)?;
+        rng(physical, "kappa_c2", self.kappa_c2, KAPPA)?;
+        rng(physical, "n_c", self.n_c, EXPONENT)?;
         Ok(())
     }
 
@@ -429,47 +464,58 @@ impl CusatisParams {
     /// Check every parameter; the error names the first offending one. Besides the domain of the
     /// formulas, each parameter must lie in the physical range of any concrete ([`ranges`]).
     pub fn validate(&self) -> Result<(), MaterialError> {
+        self.check_inputs(true)
+    }
+
+    /// The domain of the formulas only (finite, positive), in any consistent units; what the law
+    /// constructors check (see [`validate`](Self::validate) for the physical ranges).
+    pub fn validate_domain(&self) -> Result<(), MaterialError> {
+        self.check_inputs(false)
+    }
+
+    fn check_inputs(&self, physical: bool) -> Result<(), MaterialError> {
         use ranges::*;
-        in_range("E0", self.e0, E0)?;
+        rng(physical, "E0", self.e0, E0)?;
         check(
             "alpha",
             self.alpha,
             self.alpha > 0.0 && self.alpha <= 1.0,
             "must be in (0, 1]",
         )?;
-        in_range("sigma_t", self.sigma_t, SIGMA_T)?;
-        in_range("l_t", self.l_t, L_T)?;
-        in_range(
+        rng(physical, "sigma_t", self.sigma_t, SIGMA_T)?;
+        rng(physical, "l_t", self.l_t, L_T)?;
+        rng(
+            physical,
             "sigma_s_over_sigma_t",
             self.sigma_s_over_sigma_t,
             SIGMA_S_OVER_SIGMA_T,
         )?;
-        in_range("n_t", self.n_t, EXPONENT)?;
-        in_range("sigma_c0", self.sigma_c0, SIGMA_C0)?;
-        in_range("H_c0_over_E0", self.h_c0_over_e0, MODULUS_RATIO)?;
-        in_range("H_c1_over_E0", self.h_c1_over_e0, MODULUS_RATIO)?;
+        rng(physical, "n_t", self.n_t, EXPONENT)?;
+        rng(physical, "sigma_c0", self.sigma_c0, SIGMA_C0)?;
+        rng(physical, "H_c0_over_E0", self.h_c0_over_e0, MODULUS_RATIO)?;
+        rng(physical, "H_c1_over_E0", self.h_c1_over_e0, MODULUS_RATIO)?;
         check(
             "kappa_c0",
             self.kappa_c0,
             (1.0..=KAPPA.1).contains(&self.kappa_c0),
             "must be in [1, 100]",
         )?;
-        in_range("kappa_c1", self.kappa_c1, KAPPA)?;
-        in_range("kappa_c2", self.kappa_c2, KAPPA)?;
+        rng(physical, "kappa_c1", self.kappa_c1, KAPPA)?;
+        rng(physical, "kappa_c2", self.kappa_c2, KAPPA)?;
         check(
             "kappa_c3",
             self.kappa_c3,
             self.kappa_c3 > 0.0 && self.kappa_c3 <= KAPPA.1,
             "must be in (0, 100]",
         )?;
-        in_range("mu_0", self.mu_0, FRICTION)?;
+        rng(physical, "mu_0", self.mu_0, FRICTION)?;
         check(
             "mu_inf",
             self.mu_inf,
             self.mu_inf >= 0.0 && self.mu_inf <= self.mu_0,
             "must be in [0, mu_0]",
         )?;
-        in_range("sigma_N0", self.sigma_n0, SIGMA_N0)?;
+        rng(physical, "sigma_N0", self.sigma_n0, SIGMA_N0)?;
         check(
             "E_d_over_E0",
             self.e_d_over_e0,
@@ -488,7 +534,7 @@ impl CusatisParams {
             (0.0..=1.0).contains(&self.k_t),
             "must be in [0, 1]",
         )?;
-        in_range("r_s", self.r_s, MODULUS_RATIO)?;
+        rng(physical, "r_s", self.r_s, MODULUS_RATIO)?;
         Ok(())
     }
 
@@ -542,7 +588,17 @@ impl ElasticParams {
 
     /// The physical range of [`ranges::E0`] and α in (0, 1].
     pub fn validate(&self) -> Result<(), MaterialError> {
-        in_range("E0", self.e0, ranges::E0)?;
+        self.check_inputs(true)
+    }
+
+    /// The domain of the formulas only (finite, positive), in any consistent units; what the law
+    /// constructors check (see [`validate`](Self::validate) for the physical ranges).
+    pub fn validate_domain(&self) -> Result<(), MaterialError> {
+        self.check_inputs(false)
+    }
+
+    fn check_inputs(&self, physical: bool) -> Result<(), MaterialError> {
+        rng(physical, "E0", self.e0, ranges::E0)?;
         check(
             "alpha",
             self.alpha,

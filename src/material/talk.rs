@@ -105,7 +105,7 @@ pub struct TalkConsts {
 impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
     /// Validating constructor.
     pub fn new(params: TalkParams, options: TalkOptions) -> Result<Self, MaterialError> {
-        params.validate()?;
+        params.validate_domain()?;
         options.validate()?;
         Ok(Self {
             params,
