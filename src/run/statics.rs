@@ -287,16 +287,13 @@ impl<L: FacetLaw> Observer<Problem<L>> for RunObserver<'_, L> {
 /// $\partial c/\partial\lambda$ when the control reads prescribed DOFs only ($c=\lambda\sum_d w_d\hat u_d$
 /// exactly, so a displacement-controlled run can land on a target); `None` when it reads an unknown.
 fn prescribed_rate(setup: &Setup) -> Option<f64> {
-    let mut rate = 0.0;
-    for &(d, w) in &setup.control.0 {
-        match d {
-            ControlDof::Full(d) if setup.dofs.row(d).next().is_none() => {
-                rate += w * setup.dofs.u_hat()[d];
-            }
-            _ => return None,
-        }
-    }
-    (rate != 0.0 && rate.is_finite()).then_some(rate)
+    let prescribed = setup
+        .control
+        .0
+        .iter()
+        .all(|&(d, _)| matches!(d, ControlDof::Full(d) if setup.dofs.row(d).next().is_none()));
+    let rate = setup.control_of(setup.dofs.u_hat(), &[]);
+    (prescribed && rate != 0.0 && rate.is_finite()).then_some(rate)
 }
 
 /// Runs the setup with law `law` statically.
@@ -322,13 +319,7 @@ fn ended(
     {
         return Some(StopReason::TargetReached);
     }
-    if let Some(f) = load_drop {
-        let (load, peak) = (state.measures.load, state.peak_load);
-        if peak > 0.0 && load < peak && load <= f * peak {
-            return Some(StopReason::LoadDropped { load, peak });
-        }
-    }
-    None
+    crate::solve::driver::load_dropped(state, load_drop)
 }
 
 /// Runs the setup with law `law` statically, from the start or from the checkpoint `resume`.

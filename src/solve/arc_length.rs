@@ -93,7 +93,7 @@ use super::sign::{self, SignInputs};
 use super::sign::{SignChoice, SignRule};
 use super::state::SolverState;
 use super::tangent::Tangent;
-use super::{Failure, SolveError, norm2, wdot};
+use super::{Failure, SolveError, energy_scale, norm2, wdot};
 
 /// The arc-length stepper. See the module documentation.
 #[derive(Clone, Debug, Default)]
@@ -458,15 +458,7 @@ impl ArcLength {
         let x = self.correction(p, dl, times, k, 0, st.lambda)?;
         self.du.copy_from_slice(&self.corr);
         self.dlam = x;
-        let rhs_norm = self
-            .tan
-            .qhat
-            .iter()
-            .zip(&st.residual)
-            .map(|(q, r)| (x * q - r) * (x * q - r))
-            .sum::<f64>()
-            .sqrt();
-        let e0 = norm2(&self.du) * rhs_norm;
+        let e0 = energy_scale(&self.du, &self.tan.qhat, &st.residual, x);
         let predictor = wdot(&self.w, &self.du, &self.du).sqrt();
         self.tan.uses = 1;
         let (iterations, norms) = self.iterate(p, st, dl, times, k, e0, false)?;
@@ -820,15 +812,7 @@ impl ArcLength {
             self.du[i] = base[i] + x * self.tan.du_bar[i];
         }
         self.dlam = x;
-        let rhs_norm = self
-            .tan
-            .qhat
-            .iter()
-            .zip(&st.residual)
-            .map(|(q, r)| (x * q - r) * (x * q - r))
-            .sum::<f64>()
-            .sqrt();
-        let e0 = norm2(&self.du) * rhs_norm;
+        let e0 = energy_scale(&self.du, &self.tan.qhat, &st.residual, x);
         self.tan.uses = 1;
         let (mut iterations, norms) = self.iterate(p, st, dl, times, k, e0, false)?;
         iterations += pre_iterations;

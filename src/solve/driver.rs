@@ -224,6 +224,14 @@ impl RunReport {
     }
 }
 
+/// [`StopReason::LoadDropped`] when the load of `state` has fallen to `load_drop` × the peak.
+pub fn load_dropped(state: &SolverState, load_drop: Option<f64>) -> Option<StopReason> {
+    let f = load_drop?;
+    let (load, peak) = (state.measures.load, state.peak_load);
+    (peak > 0.0 && load < peak && load <= f * peak)
+        .then_some(StopReason::LoadDropped { load, peak })
+}
+
 /// Whether `control`, travelling in `direction` (±1), has reached `target`: it passed it, or lies
 /// within 1e-12 of it relative (the rounding of a control computed from a load factor that landed
 /// on the target exactly).
@@ -432,11 +440,8 @@ impl Driver {
             if reached(&state.measures) {
                 return finish(rep, StopReason::TargetReached, state);
             }
-            if let Some(f) = term.load_drop {
-                let (load, peak) = (state.measures.load, state.peak_load);
-                if peak > 0.0 && load < peak && load <= f * peak {
-                    return finish(rep, StopReason::LoadDropped { load, peak }, state);
-                }
+            if let Some(stop) = load_dropped(state, term.load_drop) {
+                return finish(rep, stop, state);
             }
         }
         finish(rep, StopReason::MaxIncrements, state)

@@ -189,6 +189,18 @@ pub(crate) fn wdot(w: &[f64], x: &[f64], y: &[f64]) -> f64 {
 
 /// $\|x\|_2$.
 #[inline]
+/// Scale $e_0=\|\Delta u_1\|\,\|\Delta\lambda\,\hat q-R_0\|$ of the energy convergence test for a
+/// first iterate $\Delta u_1$ taken with load step $\Delta\lambda$ from the residual $R_0$.
+pub(crate) fn energy_scale(du: &[f64], qhat: &[f64], r0: &[f64], dlambda: f64) -> f64 {
+    let rhs = qhat
+        .iter()
+        .zip(r0)
+        .map(|(q, r)| (dlambda * q - r) * (dlambda * q - r))
+        .sum::<f64>()
+        .sqrt();
+    norm2(du) * rhs
+}
+
 pub(crate) fn norm2(x: &[f64]) -> f64 {
     x.iter().map(|x| x * x).sum::<f64>().sqrt()
 }

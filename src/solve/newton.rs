@@ -29,7 +29,7 @@ use super::observe::{PhaseTimes, timed};
 use super::problem::StaticProblem;
 use super::state::SolverState;
 use super::tangent::{Tangent, TangentPolicy};
-use super::{Failure, SolveError, norm2, wdot};
+use super::{Failure, SolveError, energy_scale, norm2, wdot};
 
 /// Displacement-control options.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -248,15 +248,7 @@ impl<P: StaticProblem> Stepper<P> for DisplacementControl {
             self.du[i] = dlambda * self.tan.du_bar[i] + self.corr[i];
         }
         let predictor = wdot(&self.w, &self.du, &self.du).sqrt();
-        let rhs_norm = self
-            .tan
-            .qhat
-            .iter()
-            .zip(&st.residual)
-            .map(|(q, r)| (dlambda * q - r) * (dlambda * q - r))
-            .sum::<f64>()
-            .sqrt();
-        let e0 = norm2(&self.du) * rhs_norm;
+        let e0 = energy_scale(&self.du, &self.tan.qhat, &st.residual, dlambda);
         self.tan.uses = 1;
         let (mut iterations, mut norms) = self.iterate(p, st, lt, times, k, e0, false)?;
         let jump = |du: &[f64], w: &[f64]| {
