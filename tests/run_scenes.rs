@@ -284,3 +284,60 @@ fn a_directory_named_like_a_builtin_scene_does_not_shadow_it() {
     assert!(!d.join("b").exists());
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Force loading of a platen tied in its normal direction only (`tie = "normal"`), driven by the
+/// displacement stepper (load control), reads its control from an unknown of the system: the run
+/// completes (it used to index the unknowns with an empty vector and abort).
+#[test]
+fn load_control_of_a_normal_tied_platen_runs() {
+    let text = std::fs::read_to_string("examples/scenes/confined_compression_quick.toml").unwrap();
+    let start = text.find("[[loading.displacements]]").unwrap();
+    let end = text.find("[solver]").unwrap();
+    let loading = r#"[[loading.forces]]
+platen = "top"
+dof = "uz"
+value = -1.0
+
+[loading.control]
+platen = "top"
+dof = "uz"
+scale = -1.0
+
+[[platens]]
+name = "top"
+tie = "normal"
+normal = "z"
+master = [15.0, 15.0, 30.0]
+fix = ["ux", "uy", "rx", "ry", "rz"]
+[platens.region]
+face = "z+"
+
+"#;
+    let text = format!("{}{}{}", &text[..start], loading, &text[end..]);
+    let scene = Scene::parse_with(
+        &text,
+        "load_control.toml",
+        &[
+            "loading.target=0.005".into(),
+            "material.effects=[\"compression\"]".into(),
+            "output.vtu_every=0".into(),
+            "output.plot=false".into(),
+        ],
+    )
+    .unwrap();
+    let setup = Setup::new(scene, "load_control.toml").unwrap();
+    let out = tmp("load-control-normal-tie");
+    let summary = ldpm::run::run(&setup, &out, &mut ldpm::run::Quiet).unwrap();
+    assert_eq!(
+        summary.status,
+        ldpm::run::Status::Completed,
+        "{:?}",
+        summary.reason
+    );
+    assert!(
+        summary.final_control >= 0.005 * (1.0 - 1e-9),
+        "{}",
+        summary.final_control
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}

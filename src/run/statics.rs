@@ -298,8 +298,12 @@ fn prescribed_rate(setup: &Setup) -> Option<f64> {
         .0
         .iter()
         .all(|&(d, _)| matches!(d, ControlDof::Full(d) if setup.dofs.row(d).next().is_none()));
+    if !prescribed {
+        // a control on unknowns (force loading) has no rate; `control_of` would need them
+        return None;
+    }
     let rate = setup.control_of(setup.dofs.u_hat(), &[]);
-    (prescribed && rate != 0.0 && rate.is_finite()).then_some(rate)
+    (rate != 0.0 && rate.is_finite()).then_some(rate)
 }
 
 /// Runs the setup with law `law` statically.
