@@ -49,27 +49,48 @@ fn polyline(corners: &[FacetStrain<f64>], n: usize) -> Vec<FacetStrain<f64>> {
     out
 }
 
-/// Runs the quick unconfined-compression scene past its peak with the given overrides and checks
-/// the outputs written before the end. Returns the summary's status, reason and the response rows.
-fn compression_run(tag: &str, overrides: &[&str]) -> (Status, String, f64, usize) {
-    let text =
-        std::fs::read_to_string("examples/scenes/unconfined_compression_quick.toml").unwrap();
-    let mut o: Vec<String> = vec!["experiment.target=0.03".into(), "output.vtu_every=0".into()];
+/// What a structural run wrote: the summary's status and reason, and the `response.csv` columns
+/// `control`, `load` and (where the scene defines them) `nominal_strain`, `nominal_stress`, one
+/// row per converged increment.
+struct Outcome {
+    status: Status,
+    reason: String,
+    increments: usize,
+    peak: f64,
+    control: Vec<f64>,
+    load: Vec<f64>,
+    strain: Vec<f64>,
+    stress: Vec<f64>,
+}
+
+impl Outcome {
+    /// Secant stiffness at the last converged increment over that of the first (elastic) one: 1 on
+    /// a linear response, below 1 once the structure softens.
+    fn secant_ratio(&self) -> f64 {
+        let n = self.load.len() - 1;
+        (self.load[n] / self.control[n]) / (self.load[0] / self.control[0])
+    }
+}
+
+/// Runs scene file `file` with the given overrides (no VTU) and checks the outputs written before
+/// the end: one finite row per converged increment, the last one at the summary's final control,
+/// and summary.json on disk with the same status.
+fn structural_run(file: &str, tag: &str, overrides: &[&str]) -> Outcome {
+    let text = std::fs::read_to_string(file).unwrap();
+    let mut o: Vec<String> = vec!["output.vtu_every=0".into(), "output.plot=false".into()];
     o.extend(overrides.iter().map(|s| s.to_string()));
-    let scene = Scene::parse_with(&text, "unconfined_compression_quick.toml", &o).unwrap();
-    let setup = Setup::new(scene, "unconfined_compression_quick.toml").unwrap();
+    let scene = Scene::parse_with(&text, file, &o).unwrap();
+    let setup = Setup::new(scene, file).unwrap();
     let out = tmp(tag);
     let summary = run(&setup, &out, &mut Quiet).unwrap();
-    // outputs intact: one finite row per converged increment, the last one at the summary's final
-    // control, and summary.json on disk with the same status
     let (cols, rows) = read_response(&out.join("response.csv")).unwrap();
-    let column = |name: &str| cols.iter().position(|c| c == name).unwrap();
+    let column = |name: &str| cols.iter().position(|c| c == name);
     assert_eq!(rows.len(), summary.increments, "{tag}: rows vs increments");
     assert!(
         rows.iter().all(|r| r.iter().all(|x| x.is_finite())),
         "{tag}: non-finite row"
     );
-    let ci = column("control");
+    let ci = column("control").unwrap();
     let last = rows.last().unwrap();
     assert!((last[ci] - summary.final_control).abs() <= 1e-12 * summary.final_control.abs());
     let json: serde_json::Value =
@@ -82,51 +103,154 @@ fn compression_run(tag: &str, overrides: &[&str]) -> (Status, String, f64, usize
             .as_str()
             .unwrap()
     );
-    let li = column("load");
-    let after_peak = rows.last().unwrap()[li] / summary.peak_load;
+    let col = |name: &str| -> Vec<f64> {
+        column(name).map_or_else(Vec::new, |i| rows.iter().map(|r| r[i]).collect())
+    };
+    let outcome = Outcome {
+        status: summary.status,
+        reason: summary.reason.clone().unwrap_or_default(),
+        increments: summary.increments,
+        peak: summary.peak_load,
+        control: col("control"),
+        load: col("load"),
+        strain: col("nominal_strain"),
+        stress: col("nominal_stress"),
+    };
     println!(
-        "{tag}: {:?} after {} increments, peak {:.1} N at {:.4e} mm, last load {:.3} of the peak: \
-         {}",
-        summary.status,
-        summary.increments,
-        summary.peak_load,
+        "{tag}: {:?} after {} increments, peak {:.1} N at {:.4e} mm, last load {:.3} of the peak, \
+         secant stiffness {:.4} of the initial: {}",
+        outcome.status,
+        outcome.increments,
+        outcome.peak,
         summary.peak_control,
-        after_peak,
-        summary.reason.clone().unwrap_or_default()
+        outcome.load.last().unwrap() / outcome.peak,
+        outcome.secant_ratio(),
+        outcome.reason
     );
     let _ = std::fs::remove_dir_all(&out);
-    (
-        summary.status,
-        summary.reason.unwrap_or_default(),
-        after_peak,
-        summary.increments,
-    )
+    outcome
 }
 
-/// Row "unconfined compression, bonded platens": the all-DOF arc-length reaches the peak and stops
-/// in the first increments after it: Newton's residual grows (typed `SolveError`, status stopped).
+const UC_QUICK: &str = "examples/scenes/unconfined_compression_quick.toml";
+
+/// Row "unconfined compression, bonded platens": the all-DOF arc-length stops with Newton's
+/// residual growing (typed `SolveError`, status stopped) while the response is still linear — the
+/// secant stiffness at the last converged increment is within 1 % of the elastic one, so the
+/// stop is not a structural peak.
 #[test]
-fn compression_bonded_platens_stops_just_past_the_peak_with_a_typed_error() {
-    let (status, reason, after_peak, n) = compression_run("bonded", &[]);
-    assert_eq!(status, Status::Stopped);
-    assert!(reason.contains("did not converge"), "{reason}");
-    // it got to the peak region: at least the elastic and hardening increments converged and the
-    // last converged load is within 5 % of the peak (no softening branch reached)
-    assert!(n > 5);
-    assert!(after_peak > 0.95, "{after_peak}");
+fn compression_bonded_platens_stops_on_the_linear_branch_with_a_typed_error() {
+    let o = structural_run(UC_QUICK, "bonded", &["experiment.target=0.03"]);
+    assert_eq!(o.status, Status::Stopped);
+    assert!(o.reason.contains("did not converge"), "{}", o.reason);
+    assert!(o.increments > 5);
+    // measured 0.998: no softening reached (a structural peak would need a ratio well below 1)
+    let r = o.secant_ratio();
+    assert!(r > 0.99 && r <= 1.0 + 1e-9, "{r}");
 }
 
-/// Row "unconfined compression, sliding platens": the converged increment at the peak turns back
-/// onto the traced path, the reversal check rejects it and its opposite-sign retry (typed
-/// `SolveError`, status stopped).
+/// Row "unconfined compression, sliding platens": the converged increment turns back onto the
+/// traced path, the reversal check rejects it and its opposite-sign retry (typed `SolveError`,
+/// status stopped), again on the nearly linear branch.
 #[test]
-fn compression_sliding_platens_stops_at_the_peak_with_the_reversal_check() {
-    let (status, reason, after_peak, n) =
-        compression_run("sliding", &["experiment.platens=sliding"]);
-    assert_eq!(status, Status::Stopped);
-    assert!(reason.contains("reversal"), "{reason}");
-    assert!(n > 5);
-    assert!(after_peak > 0.95, "{after_peak}");
+fn compression_sliding_platens_stops_on_the_linear_branch_with_the_reversal_check() {
+    let o = structural_run(
+        UC_QUICK,
+        "sliding",
+        &["experiment.target=0.03", "experiment.platens=sliding"],
+    );
+    assert_eq!(o.status, Status::Stopped);
+    assert!(o.reason.contains("reversal"), "{}", o.reason);
+    assert!(o.increments > 5);
+    // measured 0.992
+    let r = o.secant_ratio();
+    assert!(r > 0.98 && r <= 1.0 + 1e-9, "{r}");
+}
+
+/// Why the unconfined cubes stop: the talk's unconfined-compression set has the shear length
+/// $l_s=2\alpha EG_s/\sigma_s^2=10.6$ mm, and every facet of the quick cube is longer than $l_s/3$
+/// (tet edges 4.4–11.3 mm), so its shear softening modulus $K_s/\alpha=2E/(l_s/l_e-1)$ exceeds $E$
+/// (by 6 times at $l_e=0.75\,l_s$). The same cube under displacement control with the tension–shear
+/// branch only stops at the same place (below 0.011 mm, still linear); with $G_s$ tripled
+/// ($l_s=31.8$ mm, $K_s/\alpha<E$ for $l_e<l_s/3$, most facets) it runs through to 0.03 mm.
+#[test]
+fn compression_stop_follows_the_shear_softening_modulus_of_long_facets() {
+    let go = |tag: &str, g_s: f64| {
+        let text = std::fs::read_to_string(UC_QUICK).unwrap().replace(
+            "params = \"unconfined_compression\"",
+            &format!(
+                "effects = [\"fracture\"]\n[material.params]\nE0 = 44000\nalpha = 0.21\n\
+                 sigma_t = 3.5\nG_t = 0.04\nn_t = 1\nsigma_s_over_sigma_t = 10\nG_s = {g_s}\n\
+                 sigma_c0 = 52\nH_c0_over_E0 = 0.056\nkappa_c1 = 1\nkappa_c2 = 5\nn_c = 2.2"
+            ),
+        );
+        let file = std::env::temp_dir().join(format!("ldpm-hard-{tag}.toml"));
+        std::fs::write(&file, text).unwrap();
+        let o = structural_run(
+            file.to_str().unwrap(),
+            tag,
+            &["experiment.target=0.03", "solver.stepper=displacement"],
+        );
+        let _ = std::fs::remove_file(&file);
+        o
+    };
+    // the talk's G_s = 0.7 N/mm: stopped on the linear branch
+    let brittle = go("shear-brittle", 0.7);
+    assert_eq!(brittle.status, Status::Stopped, "{}", brittle.reason);
+    assert!(*brittle.control.last().unwrap() < 0.011);
+    assert!(brittle.secant_ratio() > 0.99);
+    // G_s = 2.1 N/mm: through to the target
+    let milder = go("shear-milder", 2.1);
+    assert_eq!(milder.status, Status::Completed, "{}", milder.reason);
+    assert!((milder.control.last().unwrap() - 0.03).abs() <= 1e-9);
+}
+
+const CONFINED_QUICK: &str = "examples/scenes/confined_compression_quick.toml";
+
+/// Row "strong confinement, static": oedometric compression of the quick cube under displacement
+/// control with the talk's unconfined-compression set.
+/// - With the compressive normal branch alone (`effects = ["compression"]`) the run reaches 1.6 %
+///   axial strain: the stress grows in every increment (hardening, $H_c=H_{c0}>0$ since
+///   $\epsilon_D/\epsilon_V\le0$ in this state), and after yield the tangent modulus lies below the
+///   elastic oedometric one but stays positive.
+/// - With the full law (fracture and friction on) the run stops typed before 1.6 %, with its
+///   outputs intact: the same Newton failure as the unconfined cubes.
+#[test]
+fn confined_compression_hardens_statically_and_stops_typed_with_fracture_on() {
+    let c = structural_run(
+        CONFINED_QUICK,
+        "confined-compression",
+        &["material.effects=[\"compression\"]"],
+    );
+    assert_eq!(c.status, Status::Completed, "{}", c.reason);
+    let n = c.stress.len();
+    assert!(
+        (c.strain[n - 1] - 0.016).abs() <= 1e-9,
+        "{}",
+        c.strain[n - 1]
+    );
+    for w in c.stress.windows(2) {
+        assert!(w[1] > w[0], "stress fell: {w:?}");
+    }
+    let e_oed = c.stress[0] / c.strain[0];
+    let e_end = (c.stress[n - 1] - c.stress[n - 2]) / (c.strain[n - 1] - c.strain[n - 2]);
+    println!(
+        "confined, compression only: {:.1} MPa at {:.4}; elastic modulus {:.0} MPa, final tangent {:.0} MPa",
+        c.stress[n - 1],
+        c.strain[n - 1],
+        e_oed,
+        e_end
+    );
+    assert!(e_end > 0.0 && e_end < 0.5 * e_oed, "{e_end} vs {e_oed}");
+
+    let f = structural_run(CONFINED_QUICK, "confined-full", &[]);
+    assert_eq!(f.status, Status::Stopped, "{}", f.reason);
+    assert!(
+        f.reason.contains("no equilibrium") && f.reason.contains("did not converge"),
+        "{}",
+        f.reason
+    );
+    assert!(f.increments > 5);
+    assert!(*f.strain.last().unwrap() < 0.016);
 }
 
 /// The talk's unconfined-compression set in units scaled by `ls` (length) and `ss` (stress).
