@@ -61,6 +61,8 @@ struct Outcome {
     load: Vec<f64>,
     strain: Vec<f64>,
     stress: Vec<f64>,
+    /// Fraction of facets that soften faster than they unload (0 when the summary reports none).
+    brittle: f64,
 }
 
 impl Outcome {
@@ -115,7 +117,13 @@ fn structural_run(file: &str, tag: &str, overrides: &[&str]) -> Outcome {
         load: col("load"),
         strain: col("nominal_strain"),
         stress: col("nominal_stress"),
+        brittle: summary.brittle_facets.as_ref().map_or(0.0, |b| b.fraction),
     };
+    // the warning is in summary.json exactly when the facets are reported
+    assert_eq!(
+        json["warnings"].as_array().map_or(0, |w| w.len()),
+        usize::from(summary.brittle_facets.is_some())
+    );
     println!(
         "{tag}: {:?} after {} increments, peak {:.1} N at {:.4e} mm, last load {:.3} of the peak, \
          secant stiffness {:.4} of the initial: {}",
@@ -193,13 +201,20 @@ fn compression_stop_follows_the_shear_softening_modulus_of_long_facets() {
         let _ = std::fs::remove_file(&file);
         o
     };
-    // the talk's G_s = 0.7 N/mm: stopped on the linear branch
+    // the talk's G_s = 0.7 N/mm: stopped on the linear branch; every facet is reported brittle
     let brittle = go("shear-brittle", 0.7);
+    assert_eq!(brittle.brittle, 1.0);
     assert_eq!(brittle.status, Status::Stopped, "{}", brittle.reason);
     assert!(*brittle.control.last().unwrap() < 0.011);
     assert!(brittle.secant_ratio() > 0.99);
     // G_s = 2.1 N/mm: through to the target
     let milder = go("shear-milder", 2.1);
+    // only the few facets longer than l_s/3 = 10.6 mm remain brittle
+    assert!(
+        milder.brittle > 0.0 && milder.brittle < 0.05,
+        "{}",
+        milder.brittle
+    );
     assert_eq!(milder.status, Status::Completed, "{}", milder.reason);
     assert!((milder.control.last().unwrap() - 0.03).abs() <= 1e-9);
 }
@@ -574,6 +589,8 @@ fn cmod_path_constraint_traces_the_notched_beam() {
         s_disp.peak_load
     );
     assert_eq!(s_cmod.status, Status::Completed, "{:?}", s_cmod.reason);
+    // the 3PB set's characteristic lengths (l_t = 453 mm, l_s = 272 mm) are far above the elements
+    assert_eq!(s_disp.brittle_facets, None);
     assert_eq!(s_disp.status, Status::Completed, "{:?}", s_disp.reason);
     // the CMOD advances in every increment, by at most the largest step the adaptation allows (8
     // times the first, the scene's max_step_ratio; each step met to 1 %, hence 1.01/0.99)
@@ -609,4 +626,46 @@ fn cmod_path_constraint_traces_the_notched_beam() {
         e.contains("path_constraint") && e.contains("loading.cmod"),
         "{e}"
     );
+}
+
+/// [`FacetLaw::softening_ratio`] of the talk's law against the hand-computed moduli of the
+/// unconfined-compression set: $l_t=2EG_t/\sigma_t^2=287.3$ mm, $l_s=2\alpha EG_s/\sigma_s^2=10.56$ mm,
+/// so at $l_e=5$ mm the shear end dominates, $(K_s/\alpha)/E=2/(l_s/l_e-1)=1.799$; at $l_e=2$ mm it is
+/// 0.467 (not brittle); beyond the snap-back guard ($l_e\ge0.99\,l_s$) it is $2/(1/0.99-1)=198$.
+/// Without fracture there is no softening to report.
+#[test]
+fn softening_ratio_is_the_steeper_softening_modulus_over_the_elastic_one() {
+    let p = TalkParams::builtin("unconfined_compression").unwrap();
+    let law = talk(p);
+    let ratio = |le: f64| {
+        let c = law
+            .prepare(&FacetGeom {
+                length: le,
+                area: 1.0,
+                diameters: [le / 2.0; 2],
+            })
+            .unwrap();
+        law.softening_ratio(&c).unwrap()
+    };
+    let l_s = 2.0 * p.alpha * p.e0 * p.g_s / (p.sigma_s_over_sigma_t * p.sigma_t).powi(2);
+    let l_t = 2.0 * p.e0 * p.g_t / (p.sigma_t * p.sigma_t);
+    assert!((l_s - 10.56).abs() < 0.01 && (l_t - 287.3).abs() < 0.1);
+    for le in [2.0, 5.0, 10.0] {
+        let expected = (2.0 / (l_s / le - 1.0)).max(2.0 / (l_t / le - 1.0));
+        // both sides are the same few floating-point operations
+        assert!((ratio(le) - expected).abs() <= 1e-12 * expected, "{le}");
+    }
+    assert!((ratio(5.0) - 1.7986).abs() < 1e-3 && ratio(2.0) < 1.0);
+    assert!((ratio(11.0) - 198.0).abs() < 1e-9);
+    let no_fracture =
+        TalkLaw::<ldpm::material::Off, On, ldpm::material::Off>::new(p, TalkOptions::default())
+            .unwrap();
+    let c = no_fracture
+        .prepare(&FacetGeom {
+            length: 5.0,
+            area: 1.0,
+            diameters: [2.5; 2],
+        })
+        .unwrap();
+    assert_eq!(no_fracture.softening_ratio(&c), None);
 }

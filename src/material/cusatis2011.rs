@@ -386,4 +386,9 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> FacetLaw for Cusatis2011<Fr, Co, Fc> {
         let e0 = self.params.e0;
         [e0, self.alpha * e0, self.alpha * e0]
     }
+
+    fn softening_ratio(&self, c: &CusatisConsts) -> Option<f64> {
+        let e0 = self.params.e0;
+        Fr::ON.then(|| c.h_t.max(self.params.r_s * e0 / self.alpha) / e0)
+    }
 }

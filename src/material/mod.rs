@@ -135,6 +135,16 @@ pub trait FacetLaw: Send + Sync + Debug {
     /// Elastic moduli $(E_N, E_T, E_T)$ of the facet (used for stable time steps and scaling).
     fn elastic_moduli(&self, c: &Self::Consts) -> [f64; 3];
 
+    /// The steepest softening of the facet's limit curves over its elastic unloading modulus, in
+    /// effective quantities: $\max(K_t,K_s/\alpha)/E$ for the talk's law, $\max(H_t,H_s/\alpha)/E_0$ for
+    /// Cusatis 2011; `None` for a law (or effect combination) without softening. Above 1 the facet
+    /// softens faster than it unloads: a facet of length $l_e$ close to the characteristic length
+    /// $l=2EG/\sigma^2$ of a branch ($K=2E/(l/l_e-1)$) snaps back locally as soon as it cracks, which a
+    /// static stepper cannot follow with a global control (docs/hard-cases.md).
+    fn softening_ratio(&self, _c: &Self::Consts) -> Option<f64> {
+        None
+    }
+
     /// Branch flags of a history (which branches are on their limit path). Laws without path flags
     /// return [`BranchFlags::NONE`].
     fn flags(&self, _h: &Self::History) -> BranchFlags {

@@ -878,6 +878,10 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> FacetLaw for TalkLaw<Fr, Co, Fc> {
         [self.e, et, et]
     }
 
+    fn softening_ratio(&self, c: &TalkConsts) -> Option<f64> {
+        Fr::ON.then(|| c.k_t.max(c.ks_a) / self.e)
+    }
+
     fn flags(&self, h: &Self::History) -> BranchFlags {
         h.flags()
     }

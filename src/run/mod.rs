@@ -203,6 +203,61 @@ pub struct Summary {
     /// The increment (explicit: output row) of the checkpoint this run was resumed from.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub resumed_from: Option<usize>,
+    /// Static runs: facets that soften faster than they unload ([`BrittleFacets`]); absent when
+    /// there are none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub brittle_facets: Option<BrittleFacets>,
+    /// What the run warned about before it started (also sent to [`Hooks::message`]).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
+}
+
+/// The facets whose steepest softening modulus exceeds their elastic unloading modulus
+/// ([`FacetLaw::softening_ratio`] above 1): elements about as long as a characteristic length of
+/// the law. Each such facet snaps back locally when it cracks; a static stepper stops there unless
+/// a path constraint follows it (docs/hard-cases.md, "What the compression failures show").
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BrittleFacets {
+    /// How many facets.
+    pub count: usize,
+    /// Their fraction of all facets.
+    pub fraction: f64,
+    /// The largest softening ratio of the model.
+    pub max_ratio: f64,
+}
+
+impl BrittleFacets {
+    /// The brittle facets of `model`; `None` when the law reports no softening or no facet has a
+    /// ratio above 1.
+    pub fn of<L: FacetLaw>(model: &crate::model::Model<L>) -> Option<Self> {
+        let (mut count, mut max_ratio) = (0, 0.0f64);
+        for c in &model.consts {
+            let r = model.law.softening_ratio(c)?;
+            if r > 1.0 {
+                count += 1;
+            }
+            max_ratio = max_ratio.max(r);
+        }
+        (count > 0).then(|| Self {
+            count,
+            fraction: count as f64 / model.consts.len().max(1) as f64,
+            max_ratio,
+        })
+    }
+
+    /// The warning a static run gives for them.
+    pub fn warning(&self) -> String {
+        format!(
+            "{} facets ({:.1} %) soften faster than they unload (softening modulus up to {:.1} times \
+             the elastic one: elements about as long as the law's l_t = 2EG_t/sigma_t^2 or \
+             l_s = 2 alpha E G_s/sigma_s^2); a static stepper can stop at their local snap-backs \
+             (docs/hard-cases.md); shorter elements (a smaller d0) reduce them, stepper = \"explicit\" \
+             follows them",
+            self.count,
+            100.0 * self.fraction,
+            self.max_ratio
+        )
+    }
 }
 
 /// Errors that end a run before or outside the solver (bad input, output I/O). Solver failures are
@@ -420,5 +475,7 @@ pub(crate) fn base_summary(setup: &Setup, law_name: &'static str) -> Summary {
         files: Vec::new(),
         non_finite: None,
         resumed_from: None,
+        brittle_facets: None,
+        warnings: Vec::new(),
     }
 }

@@ -362,6 +362,12 @@ pub fn run_from<L: FacetLaw + 'static>(
         ],
         resume,
     )?;
+    summary.brittle_facets = super::BrittleFacets::of(&model);
+    if let Some(b) = &summary.brittle_facets {
+        let w = b.warning();
+        hooks.message(&format!("warning: {w}"));
+        summary.warnings.push(w);
+    }
     let fail = |summary: &mut Summary, outputs: &mut Outputs, reason: String| {
         fail_early(setup, summary, outputs, t_start, reason)
     };
