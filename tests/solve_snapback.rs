@@ -258,7 +258,7 @@ fn displacement_control_stops_with_no_equilibrium_at_snap_back() {
             assert!(*at_control > u_star, "{at_control} vs {u_star}");
             let msg = rep.error().unwrap().to_string();
             assert!(
-                msg.contains("no equilibrium at the next prescribed displacement"),
+                msg.contains("no equilibrium at the next prescribed load factor"),
                 "{msg}"
             );
         }

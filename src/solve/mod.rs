@@ -113,13 +113,13 @@ pub enum SolveError {
         residual: f64,
         reason: Failure,
     },
-    /// Displacement control found no equilibrium at the next prescribed displacement (a limit or
+    /// Displacement control found no equilibrium at the next prescribed load factor (a limit or
     /// snap-back point; arc-length is needed beyond it). `at_control` is the prescribed load factor
-    /// $\lambda$ (the scale of the displacement pattern) of the smallest step that failed,
-    /// `last_converged` the one of the last converged increment.
+    /// $\lambda$ (the scale of the displacement pattern, or of the forces under load control) of the
+    /// smallest step that failed, `last_converged` the one of the last converged increment.
     #[error(
-        "no equilibrium at the next prescribed displacement: increment {increment}, control {at_control:e} \
-         (last converged {last_converged:e}); smallest step failed: {cause}"
+        "no equilibrium at the next prescribed load factor: increment {increment}, λ = {at_control:e} \
+         (last converged λ = {last_converged:e}); smallest step failed: {cause}"
     )]
     NoEquilibrium {
         increment: usize,
