@@ -214,8 +214,8 @@ pub struct Summary {
 
 /// The facets whose steepest softening modulus exceeds their elastic unloading modulus
 /// ([`FacetLaw::softening_ratio`] above 1): elements about as long as a characteristic length of
-/// the law. Each such facet snaps back locally when it cracks; a static stepper stops there unless
-/// a path constraint follows it (docs/hard-cases.md, "What the compression failures show").
+/// the law. Each such facet snaps back locally when it cracks, where a static stepper can stop
+/// (docs/hard-cases.md, "What the compression failures show").
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BrittleFacets {
     /// How many facets.
