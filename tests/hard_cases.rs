@@ -219,6 +219,30 @@ fn compression_stop_follows_the_shear_softening_modulus_of_long_facets() {
     assert!((milder.control.last().unwrap() - 0.03).abs() <= 1e-9);
 }
 
+/// Row "unconfined compression, sliding platens, to 50 % of the peak", explicit: the same cube
+/// and parameters with the central-difference solver (`unconfined_compression_explicit_quick.toml`,
+/// sliding platens, 9.5 mm/s) passes the peak and softens to below half of it, where the static
+/// solvers stop on the rising branch (the test above).
+#[test]
+fn compression_sliding_platens_explicit_softens_below_half_the_peak() {
+    let o = structural_run(
+        "examples/scenes/unconfined_compression_explicit_quick.toml",
+        "sliding-explicit",
+        &[
+            "experiment.platens=sliding",
+            "experiment.target=0.03",
+            "solver.velocity=9.5",
+        ],
+    );
+    assert_eq!(o.status, Status::Completed, "{}", o.reason);
+    let last = *o.load.last().unwrap();
+    // measured: peak 8.98 kN at 0.0167 mm, 0.1 kN at 0.03 mm
+    assert!(last < 0.5 * o.peak, "{last} vs peak {}", o.peak);
+    // the peak lies inside the run, not at its end
+    let i_peak = o.load.iter().position(|&l| l == o.peak).unwrap();
+    assert!(o.control[i_peak] < 0.8 * o.control.last().unwrap());
+}
+
 const CONFINED_QUICK: &str = "examples/scenes/confined_compression_quick.toml";
 
 /// Row "strong confinement, static": oedometric compression of the quick cube under displacement
