@@ -114,17 +114,24 @@ fn condition_1(p: &SparsityPattern, v: &[f64], dense: &mut DenseLu) -> f64 {
     a1 * inv1
 }
 
+/// The dense LU's solution of `A x = b` as the reference: the factorized dense LU, the solution,
+/// the 1-norm condition estimate of `A` and $\|x\|_\infty$.
+fn dense_reference(p: &SparsityPattern, v: &[f64], b: &[f64]) -> (DenseLu, Vec<f64>, f64, f64) {
+    let mut dense = DenseLu::new();
+    dense.analyze(p).unwrap();
+    dense.factorize(v).unwrap();
+    let mut xd = b.to_vec();
+    dense.solve_in_place(&mut xd).unwrap();
+    let kappa = condition_1(p, v, &mut dense);
+    let xd_max = xd.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    (dense, xd, kappa, xd_max)
+}
+
 #[test]
 fn every_ordering_and_kind_matches_the_dense_lu() {
     let (p, v) = tangent([3, 3, 2]);
     let b = rhs(p.n());
-    let mut dense = DenseLu::new();
-    dense.analyze(&p).unwrap();
-    dense.factorize(&v).unwrap();
-    let mut xd = b.clone();
-    dense.solve_in_place(&mut xd).unwrap();
-    let kappa = condition_1(&p, &v, &mut dense);
-    let xd_max = xd.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let (_, xd, kappa, xd_max) = dense_reference(&p, &v, &b);
     // Two backward-stable solves differ by at most ~ κ·ε·(growth, n-dependent constant) relative to
     // ‖x‖; 100·κ·ε leaves room for the constant of a few hundred unknowns.
     let tol = 100.0 * kappa * f64::EPSILON;
@@ -525,13 +532,7 @@ fn single_precision_factors_precondition_to_double_precision() {
     let (p, v) = tangent([3, 3, 2]);
     let n = p.n();
     let b = rhs(n);
-    let mut dense = DenseLu::new();
-    dense.analyze(&p).unwrap();
-    dense.factorize(&v).unwrap();
-    let mut xd = b.clone();
-    dense.solve_in_place(&mut xd).unwrap();
-    let kappa = condition_1(&p, &v, &mut dense);
-    let xd_max = xd.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let (dense, xd, kappa, xd_max) = dense_reference(&p, &v, &b);
     let (mut lu, x) = solve(
         &p,
         &v,

@@ -921,20 +921,16 @@ impl FaerLu {
             }
             let bmax = self.probe_rhs.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let kappa = a1 * xmax / bmax;
-            // single-precision factors: the backward-error threshold scaled to their ε (only
-            // the multifrontal path stores them). The condition test stays that of A in double
-            // precision: it asks whether A is singular, and its 1-norm estimate mixes the
-            // units of forces and moments (about 1e7 on an elastic beam), to which the LU's
-            // accuracy is blind.
-            let scale = match (&self.mf, self.path) {
-                (Some(m), Path::Multifrontal) => m.eps_ratio(),
-                _ => 1.0,
-            };
             if !(1.0 / kappa > self.opts.singular_rcond) {
                 return Err(LinearSolveError::NearlySingular { rcond: 1.0 / kappa });
             }
             if self.path == Path::Multifrontal {
-                // restricted pivoting: check the backward error of the probe solve
+                // restricted pivoting: check the backward error of the probe solve, against a
+                // threshold scaled to the ε of the stored factors. The condition test above
+                // stays that of A in double precision: it asks whether A is singular, and its
+                // 1-norm estimate mixes the units of forces and moments (about 1e7 on an
+                // elastic beam), to which the LU's accuracy is blind.
+                let scale = self.mf.as_ref().map_or(1.0, Mf::eps_ratio);
                 let be = self.probe_backward_error(values);
                 if !(be <= self.opts.max_backward_error * scale) {
                     return Err(LinearSolveError::Unstable { backward_error: be });
