@@ -3,8 +3,8 @@
 
 mod common;
 
-use common::specimens::{BEAM, Problem, notched_beam, talk_law, tension_block};
-use ldpm::material::{Elastic, FacetLaw};
+use common::specimens::{BEAM, Problem, notched_beam, talk_law, talk_law_with, tension_block};
+use ldpm::material::{Elastic, FacetLaw, LimitUnloading, TalkOptions};
 use ldpm::solve::lattice::{Control, ControlDof};
 use ldpm::solve::*;
 
@@ -66,8 +66,16 @@ impl<L: FacetLaw> Observer<Problem<L>> for Path {
     }
 }
 
-fn brittle_beam_run(constraint: PathConstraint) -> (RunReport, Vec<(f64, f64, Option<f64>)>) {
-    let (mut p, uz) = notched_beam(5, talk_law(Some(brittle_g_t())));
+fn brittle_beam_run(
+    constraint: PathConstraint,
+    limit_unloading: LimitUnloading,
+    max_increments: usize,
+) -> (RunReport, Vec<(f64, f64, Option<f64>)>) {
+    let options = TalkOptions {
+        limit_unloading,
+        ..Default::default()
+    };
+    let (mut p, uz) = notched_beam(5, talk_law_with(Some(brittle_g_t()), options));
     p.set_control(Control(vec![(ControlDof::Unknown(uz), -1.0)]))
         .unwrap();
     let c = cmod(&p);
@@ -87,14 +95,14 @@ fn brittle_beam_run(constraint: PathConstraint) -> (RunReport, Vec<(f64, f64, Op
     let rep = Driver::new(DriverOptions {
         termination: Termination {
             load_drop: Some(0.1),
-            max_increments: 400,
+            max_increments,
             ..Default::default()
         },
         ..Default::default()
     })
     .run(&mut p, &mut al, &mut st, &mut [&mut path]);
     eprintln!(
-        "{constraint:?}: {:?}, {} increments, {} iterations, {} cut-backs, {} failed attempts, peak {:.2} N, {:.2} s",
+        "{constraint:?}, {limit_unloading:?}: {:?}, {} increments, {} iterations, {} cut-backs, {} failed attempts, peak {:.2} N, {:.2} s",
         rep.stop,
         rep.increments,
         rep.iterations,
@@ -106,24 +114,15 @@ fn brittle_beam_run(constraint: PathConstraint) -> (RunReport, Vec<(f64, f64, Op
     (rep, path.points)
 }
 
-/// The target of the dissipation constraint: the brittle beam to < 10 % of the peak with positive
-/// dissipation in every increment and a continuous load–CMOD curve (no increment moves the load by
-/// more than 10 % of the peak: a brittle facet's snap-back traced, not jumped over). Not reached
-/// yet: the dissipation-controlled stretches trace the first snap-backs to the peak, then a
-/// dissipation-controlled increment converges onto the elastic unloading branch (45.5 → 15.6 N,
-/// the crack mouth closing), and after reloading the same happens again until one increment lands
-/// at zero load (docs/hard-cases.md, "What the brittle beam shows").
-#[test]
-#[ignore = "known failing: the brittle beam does not reach 10 % of the peak continuously yet"]
-fn brittle_notched_beam_dissipation_control_reaches_the_tail() {
-    let (rep, pts) = brittle_beam_run(PathConstraint::dissipation());
-    assert!(
-        matches!(rep.stop, StopReason::LoadDropped { .. }),
-        "stopped: {:?}",
-        rep.stop
-    );
-    let peak = rep.peak_load;
-    for w in pts.windows(2) {
+/// No increment from the first one that dissipates (ΔD above the rounding of an elastic step, as in
+/// the tension-block test) moves the load by 10 % of the peak or more: the snap-backs are traced,
+/// not jumped (the elastic steps before are load steps of up to 8 N).
+fn assert_continuous_after_cracking(pts: &[(f64, f64, Option<f64>)], peak: f64) {
+    let first = pts
+        .iter()
+        .position(|p| p.2.is_some_and(|d| d > 1e-12))
+        .expect("nothing dissipated");
+    for w in pts[first..].windows(2) {
         assert!(
             (w[1].0 - w[0].0).abs() < 0.1 * peak,
             "jump {:?} -> {:?}",
@@ -131,6 +130,41 @@ fn brittle_notched_beam_dissipation_control_reaches_the_tail() {
             w[1]
         );
     }
+}
+
+/// The dissipation constraint with reloading steps rejected once they dissipate more than 1.5
+/// times the last $\Delta\tau$ (the default is 10).
+fn tight_jump() -> PathConstraint {
+    match PathConstraint::dissipation() {
+        PathConstraint::Dissipation { on, off, .. } => {
+            PathConstraint::Dissipation { on, off, jump: 1.5 }
+        }
+        c => c,
+    }
+}
+
+/// The target of the dissipation constraint: the brittle beam to < 10 % of the peak with positive
+/// dissipation in every increment and a continuous load–CMOD curve (no increment moves the load by
+/// more than 10 % of the peak: a brittle facet's snap-back traced, not jumped over). Run with the
+/// settings that get furthest: limit-path facets unloading inside the iterations (no healing
+/// equilibria) and reloading steps rejected above 1.5 Δτ. Not reached yet: the path is continuous
+/// through the peak (45.74 N) and down to 41.8 N (91.5 % of it) at increment 64, then the
+/// dissipation rate along the tangent is flat, the constraint switches back, and the steps
+/// unload elastically (ΔD ≈ 0, the crack mouth closing) to 2.6 N, where the load drop ends the
+/// run: not continuous (docs/hard-cases.md, "What the brittle beam shows"). With the talk's rule
+/// (healing inside the iterations) and the default jump the same happens at increment 14, from
+/// the peak (45.5 → 15.6 N in one increment).
+#[test]
+#[ignore = "known failing: the brittle beam does not reach 10 % of the peak continuously yet"]
+fn brittle_notched_beam_dissipation_control_reaches_the_tail() {
+    let (rep, pts) = brittle_beam_run(tight_jump(), LimitUnloading::Iterations, 400);
+    assert!(
+        matches!(rep.stop, StopReason::LoadDropped { .. }),
+        "stopped: {:?}",
+        rep.stop
+    );
+    let peak = rep.peak_load;
+    assert_continuous_after_cracking(&pts, peak);
     assert!(
         pts.iter()
             .all(|p| p.2.is_some_and(|d| d > 0.0) || p.0 < peak)
@@ -142,7 +176,7 @@ fn brittle_notched_beam_dissipation_control_reaches_the_tail() {
 #[test]
 #[ignore = "known failing: CMOD control diverges past the peak of the brittle beam"]
 fn brittle_notched_beam_cmod_control_reaches_the_tail() {
-    let (rep, _pts) = brittle_beam_run(PathConstraint::Local);
+    let (rep, _pts) = brittle_beam_run(PathConstraint::Local, LimitUnloading::Commit, 400);
     assert!(
         matches!(rep.stop, StopReason::LoadDropped { .. }),
         "stopped: {:?}",

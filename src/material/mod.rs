@@ -48,7 +48,8 @@ pub use effects::{Effects, Off, On, Toggle};
 pub use elastic::Elastic;
 pub use history::{BranchFlags, TalkHistory};
 pub use params::{
-    CusatisParams, ElasticParams, GuardShear, TalkOptions, TalkParams, VolumetricStrain,
+    CusatisParams, ElasticParams, GuardShear, LimitUnloading, TalkOptions, TalkParams,
+    VolumetricStrain,
 };
 pub use spec::{LawName, LawSpec, LawVisitor, MaterialSpec};
 pub use talk::TalkLaw;

@@ -297,6 +297,29 @@ impl VolumetricStrain {
     }
 }
 
+/// When a facet on its limit path may leave it for its unloading–reloading branch (spec §4.3).
+///
+/// `Commit` is the talk's adaptive path switch: the flag is frozen during the iterations and the
+/// limit path is evaluated holonomically, so a facet whose strain falls inside an increment climbs
+/// back up its softening curve ("heals") until the converged point switches it. `Iterations` lets
+/// such a facet unload inside the iterations: below its committed anchor $x^c$ it is evaluated on
+/// the unloading–reloading branch that the commit would give it (the same anchor, the transition
+/// curve of [`crate::material::transition`]), at and above $x^c$ on the limit curve. The two pieces
+/// join with the same value and slope at $x^c$ — the transition curve ends at its intersection
+/// $x_{int}=x^c$ with the limit curve's slope $E_{int}$ — so the stress stays $C^1$ in the strain, and
+/// the converged state is the one the commit keeps. It removes the healing equilibria that
+/// dissipation-controlled path following can otherwise converge to (docs/hard-cases.md). A
+/// deviation from the talk, selectable; the default stays the talk's.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LimitUnloading {
+    /// Only at converged points (the talk's rule, §4.3).
+    #[default]
+    Commit,
+    /// Inside the iterations too (irreversible within an increment).
+    Iterations,
+}
+
 /// Options of the talk's law that are not material parameters (spec §4.2).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -307,6 +330,9 @@ pub struct TalkOptions {
     /// Volumetric-strain convention of the compression branch (default: the calibration's).
     #[serde(default)]
     pub volumetric_strain: VolumetricStrain,
+    /// When a limit-path facet may unload (default: at converged points, the talk's rule).
+    #[serde(default)]
+    pub limit_unloading: LimitUnloading,
 }
 
 impl Default for TalkOptions {
@@ -314,6 +340,7 @@ impl Default for TalkOptions {
         Self {
             transition_width: 0.1,
             volumetric_strain: VolumetricStrain::default(),
+            limit_unloading: LimitUnloading::default(),
         }
     }
 }

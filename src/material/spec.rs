@@ -9,6 +9,7 @@
 //! params = "three_point_bending"    # a built-in set, or an inline table of parameters
 //! effects = ["fracture", "compression", "friction"]   # optional; default: all
 //! transition_width = 0.1            # optional, talk only (spec §4.2 β)
+//! limit_unloading = "commit"        # optional, talk only: "commit" (§4.3) | "iterations"
 //! ```
 //!
 //! [`MaterialSpec::resolve`] validates it into a [`LawSpec`], and [`LawSpec::visit`] calls a
@@ -29,7 +30,7 @@
 //! ```
 
 use super::effects::{Effects, Off, On};
-use super::params::{CusatisParams, ElasticParams, TalkOptions, TalkParams};
+use super::params::{CusatisParams, ElasticParams, LimitUnloading, TalkOptions, TalkParams};
 use super::{Cusatis2011, Elastic, FacetLaw, TalkLaw};
 use crate::error::MaterialError;
 use serde::{Deserialize, Serialize};
@@ -74,6 +75,8 @@ pub struct MaterialSpec {
     pub effects: Option<Vec<String>>,
     #[serde(default)]
     pub transition_width: Option<f64>,
+    #[serde(default)]
+    pub limit_unloading: Option<LimitUnloading>,
 }
 
 impl MaterialSpec {
@@ -83,6 +86,12 @@ impl MaterialSpec {
             Some(names) => Effects::from_names(names)?,
             None => Effects::ALL,
         };
+        if self.limit_unloading.is_some() && self.law != LawName::Talk {
+            return Err(MaterialError::Invalid(format!(
+                "limit_unloading: only the talk law has path flags (law = \"{}\")",
+                self.law.as_str()
+            )));
+        }
         if self.transition_width.is_some() && self.law != LawName::Talk {
             return Err(MaterialError::Invalid(format!(
                 "transition_width: only the talk law has a transition curve (law = \"{}\")",
@@ -101,6 +110,9 @@ impl MaterialSpec {
                 let mut options = TalkOptions::default();
                 if let Some(b) = self.transition_width {
                     options.transition_width = b;
+                }
+                if let Some(u) = self.limit_unloading {
+                    options.limit_unloading = u;
                 }
                 LawSpec::talk(params, effects, options)
             }

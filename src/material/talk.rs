@@ -41,6 +41,9 @@
 //! during iterations: the trigonometric transition curve on the unloading–reloading path, the
 //! holonomic limit curve on the limit path. [`FacetLaw::update`] applies the adaptive path switch at
 //! a converged increment (§4.3, option A by default; [`FacetLaw::with_flags_of`] serves option B).
+//! With [`TalkOptions::limit_unloading`] = [`LimitUnloading::Iterations`] (not the talk's rule) a
+//! limit-path branch below its committed anchor is evaluated on its unloading–reloading branch
+//! inside the iterations too ([`transition`](super::transition)).
 //! The history maxima $\epsilon_{N,max},\epsilon_{T,max}$ move only on the limit path, so committing an
 //! unloading–reloading state without a switch leaves the history unchanged. The limit path carries
 //! the damage offset $\epsilon_{max}-\epsilon^c$ of the anchor (tension; divided by $\sqrt\alpha$ in shear),
@@ -88,7 +91,7 @@ use super::boundary::Ellipse;
 use super::effective::{Effective, Lengths, elastic_stress};
 use super::effects::{On, Toggle};
 use super::history::{BranchFlags, CompressionNormal, TalkHistory, TensionShear};
-use super::params::{TalkOptions, TalkParams};
+use super::params::{LimitUnloading, TalkOptions, TalkParams};
 use super::transition::{Anchor, Branch, Committed, ExpCurve, Path, Segment, commit, ur_value};
 use super::{FacetGeom, FacetLaw, FacetStrain, Update};
 use crate::error::MaterialError;
@@ -260,6 +263,12 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
         }
     }
 
+    /// Whether limit-path branches unload inside the iterations ([`LimitUnloading::Iterations`]).
+    #[inline]
+    fn unload_in_iterations(&self) -> bool {
+        self.options.limit_unloading == LimitUnloading::Iterations
+    }
+
     /// The tension–shear branch of the history `ts` on its limit curve `lim`.
     #[inline]
     fn tension_branch_on<T: Scalar>(&self, lim: ExpCurve<T>, ts: &TensionShear) -> Branch<T> {
@@ -271,6 +280,7 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
             ur_floor: Some(xm),
             beta: self.options.transition_width,
             lim_shift: (ts.eps_max(self.alpha) - ts.anchor.x).max(0.0),
+            unload_in_iterations: self.unload_in_iterations(),
         }
     }
 
@@ -330,6 +340,7 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
             ur_floor: Some(xm),
             beta: self.options.transition_width,
             lim_shift: ((ts.eps_max(self.alpha) - ts.anchor.x) / self.sqrt_alpha).max(0.0),
+            unload_in_iterations: self.unload_in_iterations(),
         }
     }
 
@@ -370,6 +381,7 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
             ur_floor: None,
             beta: self.options.transition_width,
             lim_shift: 0.0,
+            unload_in_iterations: self.unload_in_iterations(),
         }
     }
 

@@ -57,6 +57,14 @@
 //! its anchor to the current point and `UnloadReload` keeps its history unchanged. Requiring
 //! $x>x_f$ as well as $x>x_{int}$ keeps a facet that met the flat cap early from healing on the
 //! holonomic limit curve.
+//!
+//! **Unloading inside the iterations** (option, [`LimitUnloading::Iterations`](super::LimitUnloading);
+//! not the talk's rule): a `Limit` branch below its anchor, $x<x^c$, is evaluated as `UnloadReload`
+//! with the same anchor — the value the commit would give it. The anchor lies on the limit curve,
+//! so the line meets the limit at the anchor ($x_{int}=x^c$, $y_{int}=y^c$, $E_{int}$ the curve's slope
+//! there) and the transition curve ends there with value $y^c$ and slope $E_{int}$: the two pieces
+//! join $C^1$. A facet that unloads inside an increment then no longer climbs back up its
+//! softening curve.
 
 use crate::scalar::{Scalar, lift, max_re, min_re, re, zero};
 
@@ -321,6 +329,9 @@ pub struct Branch<T> {
     pub beta: f64,
     /// Damage offset of the limit path, $d=\max(0,x_{max}^c-x^c)\ge0$ (module docs; 0 for hardening).
     pub lim_shift: f64,
+    /// Whether a limit-path branch below its anchor is evaluated on its unloading–reloading path
+    /// ([`LimitUnloading::Iterations`](super::params::LimitUnloading)).
+    pub unload_in_iterations: bool,
 }
 
 /// Outcome of [`Branch::commit`].
@@ -347,6 +358,9 @@ impl<T: Scalar> Branch<T> {
     pub fn value(&self, x: T) -> T {
         match self.anchor.path {
             Path::UnloadReload => ur_value(x, &self.anchor, self.e, self.transition().as_ref()),
+            Path::Limit if self.unload_in_iterations && re(x) < self.anchor.x => {
+                ur_value(x, &self.anchor, self.e, self.transition().as_ref())
+            }
             Path::Limit => self.lim_shifted(x),
         }
     }

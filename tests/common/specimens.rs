@@ -17,11 +17,16 @@ pub type Problem<L> = LatticeProblem<L, ElementAd, FaerLu>;
 
 /// Talk law (three-point-bending set, spec §8.1) with `g_t` overridden if given.
 pub fn talk_law(g_t: Option<f64>) -> Fracture {
+    talk_law_with(g_t, TalkOptions::default())
+}
+
+/// [`talk_law`] with law options.
+pub fn talk_law_with(g_t: Option<f64>, options: TalkOptions) -> Fracture {
     let mut p = TalkParams::builtin("three_point_bending").unwrap();
     if let Some(g) = g_t {
         p.g_t = g;
     }
-    TalkLaw::new(p, TalkOptions::default()).unwrap()
+    TalkLaw::new(p, options).unwrap()
 }
 
 fn problem<L: FacetLaw>(

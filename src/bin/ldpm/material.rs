@@ -89,6 +89,7 @@ pub fn run(args: &MaterialArgs) -> Result<()> {
         params,
         effects: args.effects.clone(),
         transition_width: args.transition_width,
+        limit_unloading: None,
     };
     let law_spec = spec
         .resolve()
