@@ -124,3 +124,47 @@ fn a_missing_workbench_family_exits_2_naming_the_key() {
     assert!(!out.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_boundary_diameter_too_large_for_the_mesh_exits_2_naming_that_key() {
+    // The files are fine (they run with boundary_diameter = 0 above); boundary spheres wider than
+    // the edges to their neighbours make the tessellation fail, and the error must blame the
+    // diameter, not the files.
+    let dir = std::env::temp_dir().join(format!("ldpm-run-workbench-bd-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let gen_scene = dir.join("generated.toml");
+    std::fs::write(&gen_scene, SCENE).unwrap();
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    ldpm(&[
+        "mesh",
+        &s(&gen_scene),
+        "--format",
+        "workbench",
+        "--name",
+        "cube",
+        "--out",
+        &s(&dir.join("wb")),
+    ]);
+    for bd in ["15.0", "1e3", "1e300"] {
+        let scene = dir.join(format!("bd-{bd}.toml"));
+        std::fs::write(
+            &scene,
+            format!("{SCENE}[mesh]\nworkbench = \"wb/cube\"\nboundary_diameter = {bd}\n"),
+        )
+        .unwrap();
+        let out = dir.join(format!("out-{bd}"));
+        let o = Command::new(env!("CARGO_BIN_EXE_ldpm"))
+            .args(["run", &s(&scene), "--out", &s(&out), "--quiet"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bd}: {err}");
+        assert!(err.contains("mesh.boundary_diameter"), "{bd}: {err}");
+        assert!(!err.contains("mesh.workbench"), "{bd}: {err}");
+        // short: no 300-digit number
+        assert!(err.len() < 600, "{bd}: {err}");
+        assert!(!out.join("response.csv").exists());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

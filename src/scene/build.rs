@@ -19,7 +19,7 @@ use crate::assembly::DofMap;
 use crate::boundary::{Constraints, Dof, MasterInfo};
 use crate::error::SceneError;
 use crate::experiments::RunTables;
-use crate::io::workbench::FacetSource;
+use crate::io::workbench::{FacetSource, WorkbenchError};
 use crate::material::LawSpec;
 use crate::scene::Scene;
 use crate::scene::tables::StepperName;
@@ -418,8 +418,13 @@ impl Setup {
                             format!("{}: {r}", prefix.display()),
                         )
                     })?;
-                let imp = crate::io::workbench::import(&prefix, &facets)
-                    .map_err(|e| build_err(source, "mesh.workbench", e.to_string()))?;
+                let imp = crate::io::workbench::import(&prefix, &facets).map_err(|e| {
+                    let key = match e {
+                        WorkbenchError::BoundaryDiameter { .. } => "mesh.boundary_diameter",
+                        _ => "mesh.workbench",
+                    };
+                    build_err(source, key, e.to_string())
+                })?;
                 let report = imp.report();
                 let tess = imp.tess;
                 let stats = MeshStats::of_imported(&tess, 0, t0.elapsed().as_secs_f64());

@@ -145,7 +145,33 @@ fn retessellate(files: &WorkbenchFiles, bd: f64) -> Result<Tessellation, Workben
     let opts = TessellationOptions {
         boundary_radius: Some(0.5 * bd),
     };
-    Tessellation::new_allowing_boundary_overlap(mesh, &opts).map_err(|e| mesh_err(files, e))
+    match Tessellation::new_allowing_boundary_overlap(mesh, &opts) {
+        Ok(t) => Ok(t),
+        Err(e) => {
+            let e = mesh_err(files, e);
+            // Whose fault: if the files tessellate with point-like boundary nodes, the diameter.
+            let zero = TessellationOptions {
+                boundary_radius: Some(0.0),
+            };
+            let fits_without = bd > 0.0
+                && Tessellation::new_allowing_boundary_overlap(
+                    mesh_and_orientation(files)?.0,
+                    &zero,
+                )
+                .is_ok();
+            if fits_without {
+                Err(WorkbenchError::BoundaryDiameter {
+                    diameter: bd,
+                    reason: format!(
+                        "too large for this mesh ({e}); Workbench uses 1.1 d0, and 0 keeps the \
+                         boundary nodes point-like"
+                    ),
+                })
+            } else {
+                Err(e)
+            }
+        }
+    }
 }
 
 fn as_written(files: &WorkbenchFiles) -> Result<Tessellation, WorkbenchError> {

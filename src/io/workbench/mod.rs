@@ -89,6 +89,20 @@ pub enum WorkbenchError {
     /// this layout.
     #[error("workbench: {0}")]
     Invalid(String),
+    /// The re-tessellation fails with this boundary diameter and succeeds without it: the
+    /// diameter, not the files, is at fault (a scene names `mesh.boundary_diameter`).
+    #[error("boundary_diameter = {}: {reason}", short_number(*diameter))]
+    BoundaryDiameter { diameter: f64, reason: String },
+}
+
+/// A number as written in a scene: plain in the usual range, in exponent form outside it (so that
+/// 1e300 is not printed with 300 digits).
+fn short_number(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+        x.to_string()
+    } else {
+        format!("{x:e}")
+    }
 }
 
 /// One row of `-data-particles.dat`.
