@@ -40,24 +40,32 @@ fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
-#[test]
-fn a_workbench_mesh_runs_and_matches_the_generated_one() {
-    let dir = std::env::temp_dir().join(format!("ldpm-run-workbench-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+/// Writes the generated scene to `dir/generated.toml` and its mesh as the Workbench family
+/// `dir/wb/cube`; returns the scene's path.
+fn write_workbench_cube(dir: &Path) -> std::path::PathBuf {
     let gen_scene = dir.join("generated.toml");
     std::fs::write(&gen_scene, SCENE).unwrap();
-    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let wb = dir.join("wb");
     ldpm(&[
         "mesh",
-        &s(&gen_scene),
+        gen_scene.to_str().unwrap(),
         "--format",
         "workbench",
         "--name",
         "cube",
         "--out",
-        &s(&dir.join("wb")),
+        wb.to_str().unwrap(),
     ]);
+    gen_scene
+}
+
+#[test]
+fn a_workbench_mesh_runs_and_matches_the_generated_one() {
+    let dir = std::env::temp_dir().join(format!("ldpm-run-workbench-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let gen_scene = write_workbench_cube(&dir);
+    let s = |p: &Path| p.to_str().unwrap().to_string();
     // The same scene on the written files; boundary diameter 0 is this program's convention, so the
     // re-tessellation must reproduce the generated model exactly.
     let imp_scene = dir.join("imported.toml");
@@ -133,19 +141,8 @@ fn a_boundary_diameter_too_large_for_the_mesh_exits_2_naming_that_key() {
     let dir = std::env::temp_dir().join(format!("ldpm-run-workbench-bd-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let gen_scene = dir.join("generated.toml");
-    std::fs::write(&gen_scene, SCENE).unwrap();
+    write_workbench_cube(&dir);
     let s = |p: &Path| p.to_str().unwrap().to_string();
-    ldpm(&[
-        "mesh",
-        &s(&gen_scene),
-        "--format",
-        "workbench",
-        "--name",
-        "cube",
-        "--out",
-        &s(&dir.join("wb")),
-    ]);
     for bd in ["15.0", "1e3", "1e300"] {
         let scene = dir.join(format!("bd-{bd}.toml"));
         std::fs::write(
