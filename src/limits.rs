@@ -161,17 +161,36 @@ impl SizeEstimate {
     /// `Err(reason)` when the estimate exceeds `max_memory_gb`; the reason gives the estimate and
     /// the override.
     pub fn check(&self, max_memory_gb: f64) -> Result<(), String> {
+        self.exceeds(
+            max_memory_gb,
+            &format!(
+                "{} particles + {} boundary nodes = {} nodes",
+                count(self.particles),
+                count(self.boundary_nodes),
+                count(self.nodes)
+            ),
+            "coarsen the particles (d0) or the specimen",
+        )
+    }
+
+    /// [`Self::check`] for a mesh read from files, whose node count is the files' and not an
+    /// estimate from particle sizes: the remedy is a coarser mesh.
+    pub fn check_imported(&self, max_memory_gb: f64) -> Result<(), String> {
+        self.exceeds(
+            max_memory_gb,
+            &format!("{} nodes (from the files)", count(self.nodes)),
+            "use a coarser mesh",
+        )
+    }
+
+    fn exceeds(&self, max_memory_gb: f64, nodes: &str, remedy: &str) -> Result<(), String> {
         if self.memory_gb() <= max_memory_gb {
             return Ok(());
         }
         Err(format!(
-            "the problem is estimated at {} particles + {} boundary nodes = {} nodes, {} tets, {} \
-             facets, {} DOFs and {} GB of memory, above the limit of {max_memory_gb} GB; coarsen the \
-             particles (d0) or the specimen, or raise the limit with `[limits] max_memory_gb = …` \
-             or `--set {KEY}=…`",
-            count(self.particles),
-            count(self.boundary_nodes),
-            count(self.nodes),
+            "the problem is estimated at {nodes}, {} tets, {} facets, {} DOFs and {} GB of memory, \
+             above the limit of {max_memory_gb} GB; {remedy}, or raise the limit with `[limits] \
+             max_memory_gb = …` or `--set {KEY}=…`",
             count(self.tets),
             count(self.facets),
             count(self.dofs),
@@ -283,5 +302,22 @@ mod tests {
         assert_eq!(explicit_steps(1.0, 0.0, 1e-6, 0), f64::INFINITY);
         assert_eq!(explicit_steps(0.0, 0.0, 0.0, 0), f64::INFINITY);
         assert!(check_explicit_steps(f64::INFINITY, 1e-6, 0.0, u64::MAX).is_err());
+    }
+
+    #[test]
+    fn imported_meshes_are_refused_with_their_own_remedy() {
+        // 10⁵ nodes with factors: about 4 GB, above 1 GB.
+        let e = SizeEstimate::of_nodes(1e5, 0.0, true);
+        let generated = e.check(1.0).unwrap_err();
+        let imported = e.check_imported(1.0).unwrap_err();
+        assert!(generated.contains("particles (d0)"), "{generated}");
+        assert!(
+            imported.contains("100000 nodes (from the files)"),
+            "{imported}"
+        );
+        assert!(imported.contains("coarser mesh"), "{imported}");
+        assert!(!imported.contains("d0") && !imported.contains("boundary nodes"));
+        assert!(imported.contains(KEY), "{imported}");
+        assert!(e.check_imported(1e3).is_ok());
     }
 }

@@ -111,12 +111,14 @@ impl FamilySize {
     /// `Err(reason)` when the estimate exceeds `max_memory_gb`, naming the counts, the estimate
     /// and the override.
     pub fn check(&self, factorized: bool, max_memory_gb: f64) -> Result<(), String> {
-        self.estimate(factorized).check(max_memory_gb).map_err(|r| {
-            format!(
-                "{} node, {} tet and {} facet lines counted (largest file {} bytes): {r}",
-                self.node_lines, self.tet_lines, self.facet_lines, self.largest_file_bytes
-            )
-        })
+        self.estimate(factorized)
+            .check_imported(max_memory_gb)
+            .map_err(|r| {
+                format!(
+                    "{} node, {} tet and {} facet lines counted (largest file {} bytes): {r}",
+                    self.node_lines, self.tet_lines, self.facet_lines, self.largest_file_bytes
+                )
+            })
     }
 }
 
