@@ -20,14 +20,18 @@
 //! strain path (the `ldpm material` command).
 //!
 //! **Path switch** (§4.3). Laws with branch flags ([`FacetLaw::flags`]) switch them only in
-//! [`FacetLaw::update`], which reports `switched`. Two ways to use it ([`PathSwitch`]):
-//! - option A (default, [`PathSwitch::CarryForward`]): commit the trial histories as they are; the
-//!   difference between `stress(e, committed)` (the converged stress) and `stress(e, trial)` is an
-//!   out-of-balance force that the first iteration of the next increment removes;
-//! - option B ([`PathSwitch::Resolve`]): if any facet switched, re-solve the same increment from the
+//! [`FacetLaw::update`], which reports `switched`. A solver uses it in one of two ways
+//! ([`crate::solve::PathSwitch`]):
+//! - option A ([`PathSwitch::A`](crate::solve::PathSwitch::A), the default of the library's
+//!   [`DisplacementControlOptions`](crate::solve::DisplacementControlOptions)): commit the trial histories as they are; the difference between
+//!   `stress(e, committed)` (the converged stress) and `stress(e, trial)` is an out-of-balance force
+//!   that the first iteration of the next increment removes;
+//! - option B ([`PathSwitch::B`](crate::solve::PathSwitch::B), the default of the arc-length
+//!   stepper, with at most 3 re-solves): if any facet switched, re-solve the same increment from the
 //!   same committed state with the new flags — the committed histories for the re-solve are
-//!   `with_flags_of(committed, trial)` per facet — and repeat until no facet switches (at most
-//!   [`PathSwitch::MAX_PASSES`] passes), then commit.
+//!   `with_flags_of(committed, trial)` per facet — and repeat until no facet switches, then commit.
+//!
+//! A scene picks one for either stepper with `[solver] path_switch = "A" | "B"` (default B).
 
 pub mod boundary;
 pub mod cusatis2011;
@@ -157,20 +161,4 @@ pub trait FacetLaw: Send + Sync + Debug {
     fn with_flags_of(&self, committed: &Self::History, _trial: &Self::History) -> Self::History {
         *committed
     }
-}
-
-/// How a solver uses the path switch of [`FacetLaw::update`] (spec §4.3; see the module docs).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PathSwitch {
-    /// Option A: commit the switched histories and carry the out-of-balance into the next increment.
-    #[default]
-    CarryForward,
-    /// Option B: re-solve the increment with the new flags until no flag changes.
-    Resolve,
-}
-
-impl PathSwitch {
-    /// Passes of option B before committing anyway (spec §4.3: at most 3).
-    pub const MAX_PASSES: usize = 3;
 }
