@@ -23,9 +23,10 @@
 //! [`FacetLaw::update`], which reports `switched`. A solver uses it in one of two ways
 //! ([`crate::solve::PathSwitch`]):
 //! - option A ([`PathSwitch::A`](crate::solve::PathSwitch::A), the default of the library's
-//!   [`DisplacementControlOptions`](crate::solve::DisplacementControlOptions)): commit the trial histories as they are; the difference between
-//!   `stress(e, committed)` (the converged stress) and `stress(e, trial)` is an out-of-balance force
-//!   that the first iteration of the next increment removes;
+//!   [`DisplacementControlOptions`](crate::solve::DisplacementControlOptions)): commit the trial
+//!   histories as they are; the difference between `stress(e, committed)` (the converged stress)
+//!   and `stress(e, trial)` is an out-of-balance force that the first iteration of the next
+//!   increment removes;
 //! - option B ([`PathSwitch::B`](crate::solve::PathSwitch::B), the default of the arc-length
 //!   stepper, with at most 3 re-solves): if any facet switched, re-solve the same increment from the
 //!   same committed state with the new flags — the committed histories for the re-solve are
