@@ -180,6 +180,17 @@ impl<L: FacetLaw> Model<L> {
         }
     }
 
+    /// The strain of every facet at the full displacement `u` into `out` (one per facet), tet by tet:
+    /// one gather and one volumetric strain per tet instead of per facet. The values are those of
+    /// [`Self::facet_strain`], bit for bit.
+    pub fn facet_strains_into(&self, u: &[f64], out: &mut [FacetStrain<f64>]) {
+        assert_eq!(out.len(), self.n_facets(), "facet strain buffer length");
+        for t in 0..self.n_tets() {
+            let q = self.gather(t, u);
+            self.visit_tet_facets(t, &q, |tf| out[tf.k] = tf.strain);
+        }
+    }
+
     /// Trial histories at the converged displacement `u` (law update with the path switch of spec
     /// §4.3), tet by tet through the per-tet kernel. Returns the number of facets whose branch flag
     /// switched.

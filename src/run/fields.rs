@@ -60,31 +60,45 @@ impl FacetFields {
 
     /// Updates every field at full displacement `u` with the committed histories `hist`.
     pub fn update<L: FacetLaw>(&mut self, model: &Model<L>, u: &[f64], hist: &[L::History]) {
-        for k in 0..model.n_facets() {
-            let e = model.facet_strain(k, u);
-            let s = model.law.stress(&model.consts[k], &e, &hist[k]);
-            let e = [e.n, e.m, e.l];
-            let (e0, s0) = (self.strain[k], self.stress[k]);
-            let dw: f64 = (0..3).map(|c| 0.5 * (s0[c] + s[c]) * (e[c] - e0[c])).sum();
-            let v = self.volume[k];
-            self.work[k] += v * dw;
-            let d = self.moduli[k];
-            let elastic: f64 = (0..3).map(|c| 0.5 * s[c] * s[c] / d[c]).sum();
-            self.dissipated[k] = self.work[k] - v * elastic;
-            let inel: f64 = (0..3).map(|c| (e[c] - s[c] / d[c]).powi(2)).sum();
-            let le = model.tess.facets[k].length;
-            self.opening[k] = le * inel.sqrt();
-            let alpha = d[1] / d[0];
-            let eps = (e[0] * e[0] + alpha * (e[1] * e[1] + e[2] * e[2])).sqrt();
-            let sig = (s[0] * s[0] + (s[1] * s[1] + s[2] * s[2]) / alpha).sqrt();
-            self.damage[k] = if eps > 1e-14 {
-                (1.0 - sig / (d[0] * eps)).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            self.strain[k] = e;
-            self.stress[k] = s;
+        // Tet by tet: one gather and one volumetric strain per tet (the strains are those of
+        // `Model::facet_strain`, bit for bit).
+        for t in 0..model.n_tets() {
+            let q = model.gather(t, u);
+            model.visit_tet_facets(t, &q, |tf| {
+                let k = tf.k;
+                let s = model.law.stress(&model.consts[k], &tf.strain, &hist[k]);
+                self.record(
+                    k,
+                    [tf.strain.n, tf.strain.m, tf.strain.l],
+                    s,
+                    tf.facet.length,
+                );
+            });
         }
+    }
+
+    /// The fields of facet `k` at strain `e` and stress `s` (element length `le`).
+    #[inline]
+    fn record(&mut self, k: usize, e: [f64; 3], s: [f64; 3], le: f64) {
+        let (e0, s0) = (self.strain[k], self.stress[k]);
+        let dw: f64 = (0..3).map(|c| 0.5 * (s0[c] + s[c]) * (e[c] - e0[c])).sum();
+        let v = self.volume[k];
+        self.work[k] += v * dw;
+        let d = self.moduli[k];
+        let elastic: f64 = (0..3).map(|c| 0.5 * s[c] * s[c] / d[c]).sum();
+        self.dissipated[k] = self.work[k] - v * elastic;
+        let inel: f64 = (0..3).map(|c| (e[c] - s[c] / d[c]).powi(2)).sum();
+        self.opening[k] = le * inel.sqrt();
+        let alpha = d[1] / d[0];
+        let eps = (e[0] * e[0] + alpha * (e[1] * e[1] + e[2] * e[2])).sqrt();
+        let sig = (s[0] * s[0] + (s[1] * s[1] + s[2] * s[2]) / alpha).sqrt();
+        self.damage[k] = if eps > 1e-14 {
+            (1.0 - sig / (d[0] * eps)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        self.strain[k] = e;
+        self.stress[k] = s;
     }
 
     /// The evolving fields as `f64` words (for checkpoints): per facet strain (3), stress (3),

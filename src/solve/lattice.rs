@@ -185,9 +185,8 @@ where
         let committed = model.initial_history();
         let mut u0 = vec![0.0; nf];
         sys.dofs.expand_into(&vec![0.0; n], 0.0, &mut u0);
-        let eps_c = (0..model.n_facets())
-            .map(|k| model.facet_strain(k, &u0))
-            .collect();
+        let mut eps_c = vec![FacetStrain::default(); model.n_facets()];
+        model.facet_strains_into(&u0, &mut eps_c);
         Ok(Self {
             eps_c,
             dual_r: vec![DualSVec64::from_re(0.0); n],
@@ -422,9 +421,7 @@ where
         let model = &self.sys.model;
         let switched = model.update_histories(uf, &self.committed, &mut self.trial);
         std::mem::swap(&mut self.committed, &mut self.trial);
-        for (k, e) in self.eps_c.iter_mut().enumerate() {
-            *e = model.facet_strain(k, uf);
-        }
+        model.facet_strains_into(uf, &mut self.eps_c);
         Ok(switched)
     }
 
