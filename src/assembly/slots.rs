@@ -40,6 +40,10 @@ pub struct TetAssembly {
     node_adj: Vec<u32>,
     tet_blocks: Vec<[u32; 16]>,
     direct: Vec<u32>,
+    /// Per block, the first slot of each of its six columns when every column is one contiguous
+    /// run of six direct slots (all twelve DOFs free): the common case, scattered as six
+    /// six-entry slices. `[NO_SLOT; 6]` for any other block.
+    runs: Vec<[u32; 6]>,
     tie_ptr: Vec<u32>,
     ties: Vec<TieSlot>,
 }
@@ -150,6 +154,19 @@ impl TetAssembly {
                 tie_ptr.push(ties.len() as u32);
             }
         }
+        let runs = (0..n_blocks)
+            .map(|k| {
+                let d = &direct[36 * k..36 * k + 36];
+                let contiguous = (0..6).all(|cb| {
+                    d[cb] != NO_SLOT && (1..6).all(|ca| d[6 * ca + cb] == d[cb] + ca as u32)
+                });
+                if contiguous {
+                    std::array::from_fn(|cb| d[cb])
+                } else {
+                    [NO_SLOT; 6]
+                }
+            })
+            .collect();
         Ok(Self {
             pattern,
             n_nodes,
@@ -157,6 +174,7 @@ impl TetAssembly {
             node_adj,
             tet_blocks,
             direct,
+            runs,
             tie_ptr,
             ties,
         })
@@ -212,13 +230,31 @@ impl TetAssembly {
 
     /// Adds the 24×24 element matrix `ke` of tet `t` (local DOF order of `Model::tet_dofs`, row =
     /// force DOF, column = displacement DOF) into the reduced values.
+    ///
+    /// A block whose columns are contiguous runs (see `runs`) is added column by column as six
+    /// six-entry slices; every slot still receives the same single addition as through
+    /// [`Self::scatter_block`], so the values are bit-identical.
     pub fn scatter_tet(&self, t: usize, ke: &[[f64; 24]; 24], values: &mut [f64]) {
         for la in 0..4 {
             for lb in 0..4 {
-                let blk: [[f64; 6]; 6] = std::array::from_fn(|ca| {
-                    std::array::from_fn(|cb| ke[6 * la + ca][6 * lb + cb])
-                });
-                self.scatter_block(self.tet_block(t, la, lb), &blk, values);
+                let block = self.tet_block(t, la, lb);
+                let run = &self.runs[block];
+                if run[0] == NO_SLOT {
+                    let blk: [[f64; 6]; 6] = std::array::from_fn(|ca| {
+                        std::array::from_fn(|cb| ke[6 * la + ca][6 * lb + cb])
+                    });
+                    self.scatter_block(block, &blk, values);
+                    continue;
+                }
+                for (cb, &s) in run.iter().enumerate() {
+                    let s = s as usize;
+                    let col = &mut values[s..s + 6];
+                    for (ca, v) in col.iter_mut().enumerate() {
+                        *v += ke[6 * la + ca][6 * lb + cb];
+                    }
+                }
+                // A block with all twelve DOFs free has no tied entries.
+                debug_assert_eq!(self.tie_ptr[block], self.tie_ptr[block + 1]);
             }
         }
     }
