@@ -86,15 +86,24 @@ impl MaterialSpec {
             Some(names) => Effects::from_names(names)?,
             None => Effects::ALL,
         };
-        if self.limit_unloading.is_some() && self.law != LawName::Talk {
+        // Options of the talk law only: (key, given, what the other laws lack).
+        let talk_only = [
+            (
+                "transition_width",
+                self.transition_width.is_some(),
+                "a transition curve",
+            ),
+            (
+                "limit_unloading",
+                self.limit_unloading.is_some(),
+                "path flags",
+            ),
+        ];
+        if self.law != LawName::Talk
+            && let Some((key, _, what)) = talk_only.iter().find(|o| o.1)
+        {
             return Err(MaterialError::Invalid(format!(
-                "limit_unloading: only the talk law has path flags (law = \"{}\")",
-                self.law.as_str()
-            )));
-        }
-        if self.transition_width.is_some() && self.law != LawName::Talk {
-            return Err(MaterialError::Invalid(format!(
-                "transition_width: only the talk law has a transition curve (law = \"{}\")",
+                "{key}: only the talk law has {what} (law = \"{}\")",
                 self.law.as_str()
             )));
         }
