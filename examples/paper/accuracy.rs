@@ -18,6 +18,7 @@
 //! Each point is one run: its cost is the CPU time of the thread that runs it (Linux
 //! `/proc/thread-self/schedstat`; every run is serial, `threads = 1`), since the wall time of a
 //! machine shared with other jobs measures the other jobs too; the wall time is written next to it.
+//! With `--jobs N` that many runs go at once, each on its own thread (the slowest first).
 //! Its errors (`metrics`): $|P_{max}-P^{ref}_{max}|/P^{ref}_{max}$ and $|D(c^*)-D^{ref}(c^*)|/D^{ref}(c^*)$
 //! with $D$ the dissipated energy at the control $c^*$ = the target load-point deflection. The
 //! front of the explicit family is compared (`metrics::crossings`) with the front of all static
@@ -189,6 +190,63 @@ fn run_one(
     Ok(m)
 }
 
+/// One run of the part: its folder name under the work directory, scene and overrides.
+struct Job {
+    name: String,
+    scene: &'static str,
+    set: Vec<String>,
+}
+
+/// Whether a run is one of the slowest (the FD and plain forward-AD Jacobians, whose cost grows
+/// with the number of unknowns per Jacobian, and the fine-mesh reference): they start first, so
+/// that with `--jobs N` the others fill the remaining threads around them.
+fn slow(job: &Job) -> bool {
+    job.name == "ref-fine"
+        || job
+            .set
+            .iter()
+            .any(|s| s == "solver.jacobian=fd" || s == "solver.jacobian=ad")
+}
+
+/// Runs every job, `ctx.jobs` at a time, each on a thread of its own whose CPU time is its
+/// cost, and returns what each gave in the order of `jobs`. The slow ones start first.
+fn run_all(ctx: &Ctx, jobs: &[Job], c_star: f64) -> anyhow::Result<Vec<Measured>> {
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let mut order: Vec<usize> = (0..jobs.len()).filter(|&j| slow(&jobs[j])).collect();
+    order.extend((0..jobs.len()).filter(|&j| !slow(&jobs[j])));
+    let next = AtomicUsize::new(0);
+    let done: Vec<Mutex<Option<anyhow::Result<Measured>>>> =
+        jobs.iter().map(|_| Mutex::new(None)).collect();
+    std::thread::scope(|s| -> anyhow::Result<()> {
+        for w in 0..ctx.jobs.max(1) {
+            std::thread::Builder::new()
+                .name(format!("accuracy-{w}"))
+                // The main thread's size, for the same recursion depth as a run on it.
+                .stack_size(8 << 20)
+                .spawn_scoped(s, || {
+                    loop {
+                        let k = next.fetch_add(1, Ordering::SeqCst);
+                        let Some(&j) = order.get(k) else { break };
+                        let job = &jobs[j];
+                        let r = run_one(ctx, job.scene, &job.set, &job.name, c_star);
+                        *done[j].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+                    }
+                })
+                .context("starting a worker thread")?;
+        }
+        Ok(())
+    })?;
+    done.into_iter()
+        .zip(jobs)
+        .map(|(m, job)| {
+            m.into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .with_context(|| format!("run {} did not report", job.name))?
+        })
+        .collect()
+}
+
 fn mesh_set(d0: f64, ratio: f64) -> Vec<String> {
     vec![
         format!("particles.d0={d0}"),
@@ -237,35 +295,6 @@ pub fn run(ctx: &Ctx) -> anyhow::Result<()> {
         v
     };
     let base = |extra: &[String]| on_mesh(plan.d0, extra);
-
-    // References.
-    let ref_base = run_one(ctx, plan.static_scene, &base(&tight()), "ref-base", c_star)?;
-    let ref_fine = run_one(
-        ctx,
-        plan.static_scene,
-        &on_mesh(plan.d0_ref, &tight()),
-        "ref-fine",
-        c_star,
-    )?;
-    let ref_disp = run_one(
-        ctx,
-        plan.static_scene,
-        &base(&[tight(), displacement()].concat()),
-        "ref-disp",
-        c_star,
-    )?;
-    for (n, r) in [
-        ("ref-base", &ref_base),
-        ("ref-fine", &ref_fine),
-        ("ref-disp", &ref_disp),
-    ] {
-        anyhow::ensure!(
-            r.peak.is_finite() && r.dissipated.is_finite(),
-            "reference {n} did not reach the target ({}: {})",
-            r.status,
-            r.reason
-        );
-    }
 
     // The study.
     let mut cases = Vec::new();
@@ -353,12 +382,54 @@ pub fn run(ctx: &Ctx) -> anyhow::Result<()> {
         });
     }
 
+    // Every run: the three references, then the cases.
+    let mut jobs: Vec<Job> = vec![
+        Job {
+            name: "ref-base".into(),
+            scene: plan.static_scene,
+            set: base(&tight()),
+        },
+        Job {
+            name: "ref-fine".into(),
+            scene: plan.static_scene,
+            set: on_mesh(plan.d0_ref, &tight()),
+        },
+        Job {
+            name: "ref-disp".into(),
+            scene: plan.static_scene,
+            set: base(&[tight(), displacement()].concat()),
+        },
+    ];
+    for (k, c) in cases.iter().enumerate() {
+        jobs.push(Job {
+            name: format!("{:02}-{}", k, c.label.replace(['=', ' ', '/'], "_")),
+            scene: c.scene,
+            set: c.set.clone(),
+        });
+    }
+    let mut all = run_all(ctx, &jobs, c_star)?.into_iter();
+    let (ref_base, ref_fine, ref_disp) = (
+        all.next().context("ref-base")?,
+        all.next().context("ref-fine")?,
+        all.next().context("ref-disp")?,
+    );
+    for (n, r) in [
+        ("ref-base", &ref_base),
+        ("ref-fine", &ref_fine),
+        ("ref-disp", &ref_disp),
+    ] {
+        anyhow::ensure!(
+            r.peak.is_finite() && r.dissipated.is_finite(),
+            "reference {n} did not reach the target ({}: {})",
+            r.status,
+            r.reason
+        );
+    }
+
     let mut rows = Vec::new();
     let mut points: Vec<(usize, CostPoint, CostPoint)> = Vec::new();
     let mut measured = Vec::new();
-    for (k, c) in cases.iter().enumerate() {
-        let name = format!("{:02}-{}", k, c.label.replace(['=', ' ', '/'], "_"));
-        let m = run_one(ctx, c.scene, &c.set, &name, c_star)?;
+    for ((k, c), m) in cases.iter().enumerate().zip(all) {
         let r = match c.reference {
             Ref::Base => &ref_base,
             Ref::Fine => &ref_fine,

@@ -22,6 +22,10 @@ pub struct Ctx {
     pub work: PathBuf,
     /// Extra arguments after the part's name (child processes read theirs here).
     pub args: Vec<String>,
+    /// `--jobs N`: how many runs of the accuracy part go at once, one thread each (default 1).
+    /// Its cost measure is the CPU time of each run's own thread, so concurrent runs do not add to
+    /// each other's cost, apart from sharing the caches and the memory bus.
+    pub jobs: usize,
 }
 
 impl Ctx {
@@ -53,6 +57,7 @@ impl Ctx {
             results,
             work,
             args,
+            jobs: 1,
         })
     }
 

@@ -4,7 +4,9 @@
 //! `ablation`, `explicit`, `accuracy`, `validation`. `--quick` runs every part at a size that
 //! finishes in a few minutes (written under `paper/results/quick/`); without it the full study
 //! runs (see `paper/README.md` for each part's runtime). `--smoke` (used by
-//! `tests/paper_quick.rs`) cuts the quick size further, to check the harness and its tables. Each part writes CSV and Markdown tables
+//! `tests/paper_quick.rs`) cuts the quick size further, to check the harness and its tables.
+//! `--jobs N` runs N of the accuracy part's runs at once (each measured by its own thread's CPU
+//! time). Each part writes CSV and Markdown tables
 //! and PNG/SVG figures into its own folder, and nothing under `paper/results/` is hand-edited.
 
 mod ablation;
@@ -27,7 +29,7 @@ const PARTS: &[&str] = &["ablation", "explicit", "accuracy", "validation"];
 
 fn usage() -> String {
     format!(
-        "usage: paper <all|{}> [--quick | --smoke] [--out DIR]",
+        "usage: paper <all|{}> [--quick | --smoke] [--out DIR] [--jobs N]",
         PARTS.join("|")
     )
 }
@@ -38,6 +40,7 @@ fn main() -> anyhow::Result<()> {
     let mut quick = false;
     let mut smoke = false;
     let mut out: Option<PathBuf> = None;
+    let mut jobs = 1usize;
     let mut rest = Vec::new();
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -45,6 +48,14 @@ fn main() -> anyhow::Result<()> {
             "--quick" => quick = true,
             "--smoke" => smoke = true,
             "--out" => out = Some(PathBuf::from(it.next().context("--out needs a directory")?)),
+            "--jobs" => {
+                let n = it.next().context("--jobs needs a number")?;
+                jobs = n
+                    .parse()
+                    .ok()
+                    .filter(|&j: &usize| (1..=64).contains(&j))
+                    .with_context(|| format!("--jobs: '{n}' is not a whole number in 1..=64"))?;
+            }
             "-h" | "--help" => {
                 println!("{}", usage());
                 return Ok(());
@@ -54,7 +65,8 @@ fn main() -> anyhow::Result<()> {
         }
     }
     let what = what.unwrap_or_else(|| "all".into());
-    let ctx = common::Ctx::with_smoke(quick, smoke, out, rest)?;
+    let mut ctx = common::Ctx::with_smoke(quick, smoke, out, rest)?;
+    ctx.jobs = jobs;
     let parts: Vec<&str> = match what.as_str() {
         "all" => PARTS.to_vec(),
         p if PARTS.contains(&p) => vec![p],
