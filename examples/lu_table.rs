@@ -28,7 +28,8 @@
 //! 3); `--skip-slow` leaves out faer's supernodal LU under AMD and nested dissection above 2k nodes
 //! (the slow ablation arm: 23 s of CPU for one factorization of the 4k-node tangent under AMD, 38×
 //! the nested-dissection multifrontal LU) and every COLAMD row
-//! above 5k nodes. Times on one thread are the CPU time of the factorizing thread (robust to other
+//! above 5k nodes, and above 20k nodes factorizes the nested-dissection multifrontal LU alone
+//! (AMD's factors would need twice the memory; it gets the symmetric-structure counts). Times on one thread are the CPU time of the factorizing thread (robust to other
 //! processes on a shared machine), on two threads wall time (noisy when the cores are shared); the
 //! GEMM rate is measured the same way, so "% of GEMM" compares like with like.
 
@@ -241,38 +242,49 @@ impl LawVisitor for Measure<'_> {
         })?
         .1;
         let numeric = nodes <= self.opts.numeric_max;
-        if !numeric {
-            for (name, ord) in [
+        // Above 20k nodes `--skip-slow` factorizes the nested-dissection multifrontal LU alone:
+        // AMD's factors are about twice as large (16 GB at 50k nodes), so AMD gets its counts.
+        let largest = self.opts.skip_slow && nodes > 20_000;
+        let counted: &[(&str, LuOrdering)] = if !numeric {
+            &[
                 ("amd", LuOrdering::Amd),
                 ("nested_dissection", LuOrdering::NestedDissection),
-            ] {
-                let t = Instant::now();
-                let fwd = dof_ordering(ord, n, p.col_ptr(), p.row_idx())?
-                    .ok_or("a symmetric ordering")?;
-                let c = symmetric_counts(n, p.col_ptr(), p.row_idx(), &fwd);
-                let t_sym = t.elapsed().as_secs_f64();
-                println!(
-                    "{name}: symmetric-structure fill {:.2}, flops {:.3e}, factor {:.2} GB (values and \
-                     row indices), ordering + counts {t_sym:.1} s; not factorized (above --numeric-max)",
-                    c.nnz_lu / nnz as f64,
-                    c.flops,
-                    c.nnz_lu * 16.0 / 1e9
-                );
-                self.rows.push(Row {
-                    nodes,
-                    dofs: n,
-                    nnz,
-                    ordering: name,
-                    lu: "symmetric counts (not run)",
-                    threads: 0,
-                    exact: false,
-                    fill: c.nnz_lu / nnz as f64,
-                    flops: c.flops,
-                    symbolic_s: t_sym,
-                    numeric_s: f64::NAN,
-                    gemm: f64::NAN,
-                });
-            }
+            ]
+        } else if largest {
+            &[("amd", LuOrdering::Amd)]
+        } else {
+            &[]
+        };
+        for &(name, ord) in counted {
+            let t = Instant::now();
+            let fwd =
+                dof_ordering(ord, n, p.col_ptr(), p.row_idx())?.ok_or("a symmetric ordering")?;
+            let c = symmetric_counts(n, p.col_ptr(), p.row_idx(), &fwd);
+            let t_sym = t.elapsed().as_secs_f64();
+            println!(
+                "{name}: symmetric-structure fill {:.2}, flops {:.3e}, factor {:.2} GB (values and \
+                 row indices), ordering + counts {t_sym:.1} s; not factorized (above --numeric-max, \
+                 or AMD above 20k nodes with --skip-slow)",
+                c.nnz_lu / nnz as f64,
+                c.flops,
+                c.nnz_lu * 16.0 / 1e9
+            );
+            self.rows.push(Row {
+                nodes,
+                dofs: n,
+                nnz,
+                ordering: name,
+                lu: "symmetric counts (not run)",
+                threads: 0,
+                exact: false,
+                fill: c.nnz_lu / nnz as f64,
+                flops: c.flops,
+                symbolic_s: t_sym,
+                numeric_s: f64::NAN,
+                gemm: f64::NAN,
+            });
+        }
+        if !numeric {
             self.costs.push(Cost {
                 nodes,
                 dofs: n,
@@ -308,7 +320,9 @@ impl LawVisitor for Measure<'_> {
                 LuKind::Supernodal,
             ));
         }
-        configs.push(("amd", LuOrdering::Amd, "multifrontal", LuKind::Multifrontal));
+        if !largest {
+            configs.push(("amd", LuOrdering::Amd, "multifrontal", LuKind::Multifrontal));
+        }
         if !slow {
             configs.push((
                 "nested_dissection",
