@@ -316,8 +316,16 @@ pub fn child(ctx: &Ctx) -> anyhow::Result<()> {
 
 /// The largest `|P_row(c) − P_ref(c)| / P_peak,ref` over the row's converged points inside the
 /// reference's control range, and the number of points compared.
+///
+/// The reference curve starts at the unloaded origin (zero load at zero control, an equilibrium of
+/// every row), so that a row whose few increments all end before the reference's first converged
+/// point is still compared, on the reference's first, elastic, segment.
 pub fn curve_difference(row: &Measured, reference: &Measured) -> (f64, usize) {
-    let (rx, ry) = monotone(&reference.control, &reference.load);
+    let (mut rx, mut ry) = monotone(&reference.control, &reference.load);
+    if rx.first().is_some_and(|&c| c > 0.0) {
+        rx.insert(0, 0.0);
+        ry.insert(0, 0.0);
+    }
     let peak = reference.peak_load.max(f64::MIN_POSITIVE);
     let mut worst = 0.0f64;
     let mut n = 0;
