@@ -147,11 +147,12 @@ fn tight_jump() -> PathConstraint {
 /// dissipation in every increment and a continuous load–CMOD curve (no increment moves the load by
 /// more than 10 % of the peak: a brittle facet's snap-back traced, not jumped over). Run with the
 /// settings that get furthest: limit-path facets unloading inside the iterations (no healing
-/// equilibria) and reloading steps rejected above 1.5 Δτ. Not reached yet: the path is continuous
-/// through the peak (45.74 N) and down to 41.8 N (91.5 % of it) at increment 64, then the
-/// dissipation rate along the tangent is flat, the constraint switches back, and the steps
-/// unload elastically (ΔD ≈ 0, the crack mouth closing) to 2.6 N, where the load drop ends the
-/// run: not continuous (docs/hard-cases.md, "What the brittle beam shows"). With the talk's rule
+/// equilibria) and reloading steps rejected above 1.5 Δτ. Not reached yet: the dissipation is in
+/// increments 7–14 (to 45.5 N); after that every dissipation attempt is rejected or fails, the
+/// accepted reloading steps dissipate next to nothing (|ΔD| ≤ 3e-5 N·mm, often negative), the
+/// load creeps to 45.74 N, and from increment 37 the crack mouth closes while the load falls:
+/// elastic unloading to 2.6 N, where the load drop ends the run (docs/hard-cases.md, "What the
+/// brittle beam shows"). With the talk's rule
 /// (healing inside the iterations) and the default jump the same happens at increment 14, from
 /// the peak (45.5 → 15.6 N in one increment).
 #[test]
