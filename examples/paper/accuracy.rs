@@ -211,40 +211,9 @@ fn slow(job: &Job) -> bool {
 /// Runs every job, `ctx.jobs` at a time, each on a thread of its own whose CPU time is its
 /// cost, and returns what each gave in the order of `jobs`. The slow ones start first.
 fn run_all(ctx: &Ctx, jobs: &[Job], c_star: f64) -> anyhow::Result<Vec<Measured>> {
-    use std::sync::Mutex;
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    let mut order: Vec<usize> = (0..jobs.len()).filter(|&j| slow(&jobs[j])).collect();
-    order.extend((0..jobs.len()).filter(|&j| !slow(&jobs[j])));
-    let next = AtomicUsize::new(0);
-    let done: Vec<Mutex<Option<anyhow::Result<Measured>>>> =
-        jobs.iter().map(|_| Mutex::new(None)).collect();
-    std::thread::scope(|s| -> anyhow::Result<()> {
-        for w in 0..ctx.jobs.max(1) {
-            std::thread::Builder::new()
-                .name(format!("accuracy-{w}"))
-                // The main thread's size, for the same recursion depth as a run on it.
-                .stack_size(8 << 20)
-                .spawn_scoped(s, || {
-                    loop {
-                        let k = next.fetch_add(1, Ordering::SeqCst);
-                        let Some(&j) = order.get(k) else { break };
-                        let job = &jobs[j];
-                        let r = run_one(ctx, job.scene, &job.set, &job.name, c_star);
-                        *done[j].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
-                    }
-                })
-                .context("starting a worker thread")?;
-        }
-        Ok(())
-    })?;
-    done.into_iter()
-        .zip(jobs)
-        .map(|(m, job)| {
-            m.into_inner()
-                .unwrap_or_else(|e| e.into_inner())
-                .with_context(|| format!("run {} did not report", job.name))?
-        })
-        .collect()
+    common::run_parallel(jobs, ctx.jobs, slow, |job| {
+        run_one(ctx, job.scene, &job.set, &job.name, c_star)
+    })
 }
 
 fn mesh_set(d0: f64, ratio: f64) -> Vec<String> {

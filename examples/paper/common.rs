@@ -22,7 +22,8 @@ pub struct Ctx {
     pub work: PathBuf,
     /// Extra arguments after the part's name (child processes read theirs here).
     pub args: Vec<String>,
-    /// `--jobs N`: how many runs of the accuracy part go at once, one thread each (default 1).
+    /// `--jobs N`: how many runs of the accuracy or validation part go at once, one thread each
+    /// (default 1).
     /// Its cost measure is the CPU time of each run's own thread, so concurrent runs do not add to
     /// each other's cost, apart from sharing the caches and the memory bus.
     pub jobs: usize,
@@ -87,6 +88,51 @@ impl Outcome {
             .with_context(|| format!("{}: no column '{name}'", self.dir.display()))?;
         Ok(self.rows.iter().map(|r| r[k]).collect())
     }
+}
+
+/// Runs `run` on every job, `at_once` of them at a time, each on a worker thread of its own (the
+/// main thread's 8 MB stack), the jobs for which `first` holds started first; returns the results
+/// in the order of `jobs`. A run whose cost is the CPU time of its thread
+/// (`accuracy::thread_cpu`) is measured on the thread that runs it, so concurrent runs do not add
+/// to each other's cost (apart from sharing caches and the memory bus).
+pub fn run_parallel<J: Sync, R: Send>(
+    jobs: &[J],
+    at_once: usize,
+    first: impl Fn(&J) -> bool,
+    run: impl Fn(&J) -> anyhow::Result<R> + Sync,
+) -> anyhow::Result<Vec<R>> {
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let mut order: Vec<usize> = (0..jobs.len()).filter(|&j| first(&jobs[j])).collect();
+    order.extend((0..jobs.len()).filter(|&j| !first(&jobs[j])));
+    let next = AtomicUsize::new(0);
+    let done: Vec<Mutex<Option<anyhow::Result<R>>>> =
+        jobs.iter().map(|_| Mutex::new(None)).collect();
+    std::thread::scope(|s| -> anyhow::Result<()> {
+        for w in 0..at_once.clamp(1, jobs.len().max(1)) {
+            std::thread::Builder::new()
+                .name(format!("paper-{w}"))
+                .stack_size(8 << 20)
+                .spawn_scoped(s, || {
+                    loop {
+                        let k = next.fetch_add(1, Ordering::SeqCst);
+                        let Some(&j) = order.get(k) else { break };
+                        let r = run(&jobs[j]);
+                        *done[j].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+                    }
+                })
+                .context("starting a worker thread")?;
+        }
+        Ok(())
+    })?;
+    done.into_iter()
+        .enumerate()
+        .map(|(j, m)| {
+            m.into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .with_context(|| format!("job {j} did not report"))?
+        })
+        .collect()
 }
 
 /// Runs built-in scene `name` with `--set`-style overrides into `dir` (replaced), quietly.

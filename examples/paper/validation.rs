@@ -168,6 +168,29 @@ impl Run {
     }
 }
 
+/// One run of the part (see `run_part`).
+struct Job {
+    name: String,
+    scene: &'static str,
+    set: Vec<String>,
+    /// The largest specimen of its family: started first under `--jobs`.
+    large: bool,
+}
+
+/// The overrides of the biaxial run at load ratio `r_` (σ1:σ2), with its target.
+fn biaxial_set(plan: &Plan, r_: &[f64; 2]) -> Vec<String> {
+    let tension = r_[0].abs().max(r_[1].abs()) == r_[0].max(r_[1]);
+    let target = if tension {
+        plan.biaxial_targets.1
+    } else {
+        plan.biaxial_targets.0
+    };
+    let mut set = plan.biaxial_set.clone();
+    set.push(format!("experiment.ratio=[{:?},{:?}]", r_[0], r_[1]));
+    set.push(format!("experiment.target={target}"));
+    set
+}
+
 fn run_case(ctx: &Ctx, scene: &str, set: &[String], name: &str) -> anyhow::Result<Run> {
     let dir = ctx.work.join("validation").join(name);
     let mut set = set.to_vec();
@@ -251,10 +274,64 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
     // largest opening next to it.
     let w0 = 1e-3;
 
+    // Every run of the part, in the order the sections below read them; `--jobs N` runs N at once,
+    // the largest specimen of each family first.
+    let mut jobs: Vec<Job> = Vec::new();
+    for (label, scene, set) in &plan.uc {
+        jobs.push(Job {
+            name: format!("uc-{label}"),
+            scene,
+            set: set.clone(),
+            large: *label == "cylinder",
+        });
+    }
+    for r_ in &plan.ratios {
+        jobs.push(Job {
+            name: format!("biaxial_{}_{}", r_[0], r_[1]),
+            scene: plan.biaxial_scene,
+            set: biaxial_set(&plan, r_),
+            large: false,
+        });
+    }
+    for &d in &plan.diameters {
+        let mut set = plan.splitting_set.clone();
+        set.push(format!("specimen.diameter={d}"));
+        set.push(format!("specimen.bearing_strip_width={}", 0.1 * d));
+        set.push(format!("experiment.target={}", 0.002 * d));
+        jobs.push(Job {
+            name: format!("splitting_D{d}"),
+            scene: plan.splitting_scene,
+            set,
+            large: plan.diameters.last() == Some(&d),
+        });
+    }
+    for &d in &plan.depths {
+        let mut set = plan.bending_set.clone();
+        set.push(format!("specimen.depth={d}"));
+        set.push(format!(
+            "experiment.target={}",
+            plan.bending_target_per_depth * d
+        ));
+        jobs.push(Job {
+            name: format!("bending_D{d}"),
+            scene: plan.bending_scene,
+            set,
+            large: plan.depths.last() == Some(&d),
+        });
+    }
+    let mut done = common::run_parallel(
+        &jobs,
+        ctx.jobs,
+        |j| j.large,
+        |j| run_case(ctx, j.scene, &j.set, &j.name),
+    )?
+    .into_iter();
+    let mut next = || done.next().context("a run of the plan is missing");
+
     // 1. Unconfined compression.
     let mut uc_curves = Vec::new();
-    for (label, scene, set) in &plan.uc {
-        let r = run_case(ctx, scene, set, &format!("uc-{label}"))?;
+    for (label, _, _) in &plan.uc {
+        let r = next()?;
         uc_curves.push((
             label.to_string(),
             r.col("nominal_strain"),
@@ -324,17 +401,7 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
     let mut env: Vec<EnvRow> = Vec::new();
     let mut bi_curves = Vec::new();
     for r_ in &plan.ratios {
-        let tension = r_[0].abs().max(r_[1].abs()) == r_[0].max(r_[1]);
-        let target = if tension {
-            plan.biaxial_targets.1
-        } else {
-            plan.biaxial_targets.0
-        };
-        let mut set = plan.biaxial_set.clone();
-        set.push(format!("experiment.ratio=[{:?},{:?}]", r_[0], r_[1]));
-        set.push(format!("experiment.target={target}"));
-        let name = format!("biaxial_{}_{}", r_[0], r_[1]);
-        let r = run_case(ctx, plan.biaxial_scene, &set, &name)?;
+        let r = next()?;
         let rmax = r_[0].abs().max(r_[1].abs());
         let lambda = r.col("lambda");
         let s1: Vec<f64> = lambda.iter().map(|l| l * r_[0] / rmax).collect();
@@ -506,11 +573,7 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
     let mut split_rows = Vec::new();
     let mut split_pts = Vec::new();
     for &d in &plan.diameters {
-        let mut set = plan.splitting_set.clone();
-        set.push(format!("specimen.diameter={d}"));
-        set.push(format!("specimen.bearing_strip_width={}", 0.1 * d));
-        set.push(format!("experiment.target={}", 0.002 * d));
-        let r = run_case(ctx, plan.splitting_scene, &set, &format!("splitting_D{d}"))?;
+        let r = next()?;
         let p = metrics::peak(&r.col("load")).unwrap_or(f64::NAN);
         let sn = metrics::splitting_nominal(p, d, plan.splitting_thickness);
         split_pts.push((d, sn));
@@ -593,13 +656,7 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
     let mut bend_pts = Vec::new();
     let mut cmod_curves = Vec::new();
     for &d in &plan.depths {
-        let mut set = plan.bending_set.clone();
-        set.push(format!("specimen.depth={d}"));
-        set.push(format!(
-            "experiment.target={}",
-            plan.bending_target_per_depth * d
-        ));
-        let r = run_case(ctx, plan.bending_scene, &set, &format!("bending_D{d}"))?;
+        let r = next()?;
         let p = metrics::peak(&r.col("load")).unwrap_or(f64::NAN);
         let (t, span) = (50.0, 2.5 * d);
         let sn = metrics::bending_nominal(p, span, t, d);
