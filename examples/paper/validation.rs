@@ -124,16 +124,30 @@ impl Plan {
                 biaxial_targets: (0.25, 0.05),
                 ratios,
                 splitting_scene: "tensile_splitting_d76",
-                splitting_set: Vec::new(),
+                // The largest runs of the part (up to 91k unknowns for the 304 mm disc, 173k for the
+                // 200 mm beam by the size estimate) use the lagged-factorization Krylov policy with
+                // single-precision factors: the same equilibria to the Newton tolerance
+                // (`tests/solve_krylov.rs`), 2.5–5× less time on the d0 = 4 mm beam
+                // (`paper/results/linear/three_point_bending_d0_4.md`).
+                splitting_set: krylov(),
                 splitting_thickness: 51.0,
                 diameters: vec![38.0, 76.0, 152.0, 304.0],
                 bending_scene: "three_point_bending_d50",
-                bending_set: Vec::new(),
+                bending_set: krylov(),
                 depths: vec![50.0, 100.0, 200.0],
                 bending_target_per_depth: 0.003,
             }
         }
     }
+}
+
+/// The lagged-factorization Krylov policy with single-precision factors (`[solver] tangent`,
+/// `factor_precision`).
+fn krylov() -> Vec<String> {
+    vec![
+        "solver.tangent=\"krylov\"".into(),
+        "solver.factor_precision=\"single\"".into(),
+    ]
 }
 
 /// One finished run with its cost.
