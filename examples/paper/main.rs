@@ -5,9 +5,9 @@
 //! finishes in a few minutes (written under `paper/results/quick/`); without it the full study
 //! runs (see `paper/README.md` for each part's runtime). `--smoke` (used by
 //! `tests/paper_quick.rs`) cuts the quick size further, to check the harness and its tables.
-//! `--jobs N` runs N of the accuracy or validation part's runs at once (each measured by its own thread's CPU
-//! time). Each part writes CSV and Markdown tables
-//! and PNG/SVG figures into its own folder, and nothing under `paper/results/` is hand-edited.
+//! `--jobs N` runs N of the accuracy or validation part's runs at once (each measured by its own
+//! thread's CPU time). Each part writes CSV and Markdown tables and PNG/SVG figures into its own
+//! folder, and nothing under `paper/results/` is hand-edited.
 
 mod ablation;
 mod accuracy;
