@@ -18,8 +18,8 @@
 //!    $[b_s,e_s)$ and the rows $R_s$ below them; its front is indexed by $I_s=[b_s,e_s)\cup R_s$,
 //!    $m_s=|I_s|$.
 //! 3. The assembly map (front slot of every entry of $A$), the positions of each child's $R_c$ in
-//!    its parent's $I_p$, the storage of the factors and the peak of the update stack are computed
-//!    once; a numeric factorization then allocates nothing.
+//!    its parent's $I_p$, the storage of the factors and the peaks of the two update stacks are
+//!    computed once; a numeric factorization then allocates nothing.
 //!
 //! Numeric factorization, supernodes in postorder: the front $F$ ($m_s\times m_s$) receives the
 //! entries $a_{ij}$ with $\min(i,j)\in[b_s,e_s)$ and the update matrices of the children
@@ -29,6 +29,18 @@
 //! $F_{22}-L_{21}U_{12}$ goes to the parent. The solve runs $L$ forward and $U$ backward
 //! supernode by supernode with faer's dense kernels on the stored panels (one product and one
 //! scatter or gather per supernode and direction).
+//!
+//! Where the front lives: nowhere as one matrix. $\begin{pmatrix}F_{11}\\F_{21}\end{pmatrix}$ is
+//! assembled and factorized in place in the factor storage of $L$ ($m_s\times n_s$, with $U_{11}$
+//! above the diagonal), $F_{12}$ in that of $U_{12}$ ($n_s\times r_s$), and $F_{22}$ — the update —
+//! directly in its slot on the update stack, where the parent reads it; no panel or update is
+//! copied after the dense kernels. For that slot to be free while the children's updates are still
+//! being read, there are two stacks: a supernode at depth $d$ of the supernodal tree pushes onto
+//! stack $d\bmod2$ and reads its children from stack $(d+1)\bmod2$. Each stack stays last-in
+//! first-out: in postorder, between a child's push and its parent's pops, every push onto the
+//! same stack comes from a deeper node of another child's subtree and is popped by that subtree's
+//! own nodes. (Measured before this layout on the default beam: the panel and update copies
+//! were about half of the factorization's memory traffic.)
 //!
 //! Precision ([`FactorScalar`]): the factors are stored in `f64`, or in `f32` for a
 //! preconditioner (the matrix and the right-hand sides stay `f64` and are rounded on entry; the
@@ -118,9 +130,14 @@ pub struct Multifrontal<T: FactorScalar = f64> {
     child_ptr: Vec<usize>,
     child: Vec<usize>,
     has_parent: Vec<bool>,
-    /// Positions of R_s in the parent's index list I_p (same layout as `pattern`).
+    /// Positions of R_s in the parent's index list I_p (same layout as `pattern`), increasing;
+    /// `split[s]`: how many of them fall in the parent's block columns (the rest in its R_p).
     rel: Vec<usize>,
-    /// Assembly: entries asm[asm_ptr[s]..asm_ptr[s+1]] = (front slot, slot in A's values).
+    split: Vec<usize>,
+    /// Which update stack supernode s pushes onto: its depth in the supernodal tree mod 2.
+    parity: Vec<u8>,
+    /// Assembly: entries asm[asm_ptr[s]..asm_ptr[s+1]] = (slot in the L and U12 panels of s,
+    /// read as one slab from l_off[s], slot in A's values). An entry of A never falls in F22.
     asm_ptr: Vec<usize>,
     asm: Vec<(usize, usize)>,
     /// Factor storage: L panel (m_s × n_s, with U11 above the unit diagonal) at l_off[s], U12
@@ -131,8 +148,10 @@ pub struct Multifrontal<T: FactorScalar = f64> {
     /// Local row permutation of every block (forward, within the block) and its inverse scratch.
     piv: Vec<usize>,
     piv_inv: Vec<usize>,
+    /// Scratch of one front's index range (the solve).
     front: Vec<T>,
-    stack: Vec<T>,
+    /// The two update stacks (module docs).
+    stacks: [Vec<T>; 2],
     work: Vec<T>,
     mem: MemBuffer,
     /// Flops of one numeric factorization (from the supernode sizes).
@@ -346,15 +365,22 @@ impl<T: FactorScalar> Multifrontal<T> {
                     pos[i] = e - b + q;
                 }
             }
-            let m = e - b + pat_ptr[s + 1] - pat_ptr[s];
+            let nsz = e - b;
+            let m = nsz + pat_ptr[s + 1] - pat_ptr[s];
             let col = col_of_slot(col_ptr, k);
             let (li, lj) = (pos[inv[row_idx[k]]], pos[inv[col]]);
-            if li == usize::MAX || lj == usize::MAX {
+            if li == usize::MAX || lj == usize::MAX || (li >= nsz && lj >= nsz) {
                 return Err(LinearSolveError::Backend(
-                    "multifrontal assembly: entry outside its front".into(),
+                    "multifrontal assembly: entry outside its front's panels".into(),
                 ));
             }
-            asm[next[s]] = (li + lj * m, k);
+            // L panel (m × n_s, column-major) then U12 (n_s × r_s), one slab.
+            let slot = if lj < nsz {
+                li + lj * m
+            } else {
+                m * nsz + li + (lj - nsz) * nsz
+            };
+            asm[next[s]] = (slot, k);
             next[s] += 1;
         }
         drop(by_owner);
@@ -363,8 +389,7 @@ impl<T: FactorScalar> Multifrontal<T> {
         let mut total = 0usize;
         let (mut flops, mut nnz_lu) = (0.0f64, 0usize);
         let (mut max_front, mut max_ns) = (0usize, 0usize);
-        let mut stack_sizes: Vec<usize> = Vec::new();
-        let (mut depth, mut peak) = (0usize, 0usize);
+        let (mut tops, mut peaks) = ([0usize; 2], [0usize; 2]);
         let mut child_ptr = vec![0usize; ns + 1];
         let mut child = Vec::new();
         for s in 0..ns {
@@ -372,6 +397,24 @@ impl<T: FactorScalar> Multifrontal<T> {
             child_ptr[s + 1] = child.len();
         }
         let has_parent: Vec<bool> = (0..ns).map(|s| sup_parent(s).is_some()).collect();
+        // depth parity (parents come after their children in postorder)
+        let mut parity = vec![0u8; ns];
+        for s in (0..ns).rev() {
+            if let Some(p) = sup_parent(s) {
+                parity[s] = parity[p] ^ 1;
+            }
+        }
+        let mut split = vec![0usize; ns];
+        for s in 0..ns {
+            if let Some(p) = sup_parent(s) {
+                let np = sup_ptr[p + 1] - sup_ptr[p];
+                split[s] = rel[pat_ptr[s]..pat_ptr[s + 1]].partition_point(|&q| q < np);
+            } else if pat_ptr[s + 1] > pat_ptr[s] {
+                return Err(LinearSolveError::Backend(
+                    "multifrontal analysis: a root supernode with rows below it".into(),
+                ));
+            }
+        }
         for s in 0..ns {
             let nsz = sup_ptr[s + 1] - sup_ptr[s];
             let r = pat_ptr[s + 1] - pat_ptr[s];
@@ -380,18 +423,19 @@ impl<T: FactorScalar> Multifrontal<T> {
             total += m * nsz;
             u_off[s] = total;
             total += nsz * r;
-            max_front = max_front.max(m * m);
+            max_front = max_front.max(m);
             max_ns = max_ns.max(nsz);
             let (f, rr) = (nsz as f64, r as f64);
             flops += 2.0 / 3.0 * f * f * f + 2.0 * f * f * rr + 2.0 * f * rr * rr;
             nnz_lu += nsz * nsz + 2 * nsz * r;
-            for _ in 0..children[s].len() {
-                depth -= stack_sizes.pop().expect("children on the stack");
+            let own = parity[s] as usize;
+            for &c in &children[s] {
+                let rc = pat_ptr[c + 1] - pat_ptr[c];
+                tops[own ^ 1] -= rc * rc;
             }
             if sup_parent(s).is_some() {
-                stack_sizes.push(r * r);
-                depth += r * r;
-                peak = peak.max(depth);
+                tops[own] += r * r;
+                peaks[own] = peaks[own].max(tops[own]);
             }
         }
         let mem = MemBuffer::try_new(StackReq::any_of(&[lu_in_place_scratch::<usize, T>(
@@ -411,6 +455,8 @@ impl<T: FactorScalar> Multifrontal<T> {
             child,
             has_parent,
             rel,
+            split,
+            parity,
             asm_ptr,
             asm,
             l_off,
@@ -419,7 +465,7 @@ impl<T: FactorScalar> Multifrontal<T> {
             piv: vec![0usize; n],
             piv_inv: vec![0usize; max_ns],
             front: vec![T::of(0.0); max_front],
-            stack: vec![T::of(0.0); peak],
+            stacks: [vec![T::of(0.0); peaks[0]], vec![T::of(0.0); peaks[1]]],
             work: vec![T::of(0.0); n.max(1)],
             mem,
             flops,
@@ -430,47 +476,93 @@ impl<T: FactorScalar> Multifrontal<T> {
     /// Numeric factorization of the values of A (CSC, analysed pattern). Returns the sign of
     /// det A and the number of negative pivots.
     pub fn factorize(&mut self, values: &[f64], par: Par) -> Result<(i8, usize), LinearSolveError> {
-        let ns_total = self.sup_ptr.len() - 1;
-        let mut top = 0usize; // stack top (in entries); a child's update has r_c² entries
+        let Self {
+            sup_ptr,
+            pat_ptr,
+            child_ptr,
+            child,
+            has_parent,
+            rel,
+            split,
+            parity,
+            asm_ptr,
+            asm,
+            l_off,
+            lu,
+            piv,
+            piv_inv,
+            stacks,
+            work,
+            mem,
+            ..
+        } = self;
+        let ns_total = sup_ptr.len() - 1;
+        // stack tops (in entries); a supernode's update has r² entries
+        let mut tops = [0usize; 2];
         let (mut negative, mut odd) = (0usize, false);
         for s in 0..ns_total {
-            let (b, e) = (self.sup_ptr[s], self.sup_ptr[s + 1]);
+            let (b, e) = (sup_ptr[s], sup_ptr[s + 1]);
             let nsz = e - b;
-            let r = self.pat_ptr[s + 1] - self.pat_ptr[s];
+            let r = pat_ptr[s + 1] - pat_ptr[s];
             let m = nsz + r;
-            let f = &mut self.front[..m * m];
-            f.fill(T::of(0.0));
-            for &(dst, k) in &self.asm[self.asm_ptr[s]..self.asm_ptr[s + 1]] {
-                f[dst] += T::of(values[k]);
+            let own = parity[s] as usize;
+            let (mine, theirs) = {
+                let [s0, s1] = stacks;
+                if own == 0 { (s0, s1) } else { (s1, s0) }
+            };
+            // the L and U12 panels (one slab) and F22 in its slot on the stack
+            let slab = &mut lu[l_off[s]..l_off[s] + m * nsz + nsz * r];
+            slab.fill(T::of(0.0));
+            let f22 = &mut mine[tops[own]..tops[own] + r * r];
+            f22.fill(T::of(0.0));
+            for &(dst, k) in &asm[asm_ptr[s]..asm_ptr[s + 1]] {
+                slab[dst] += T::of(values[k]);
             }
-            // children in postorder before s: their updates are on top of the stack, the last
-            // child topmost
-            for &c in &self.child[self.child_ptr[s]..self.child_ptr[s + 1]] {
-                let rc = self.pat_ptr[c + 1] - self.pat_ptr[c];
-                let upd = &self.stack[top - rc * rc..top];
-                let rel = &self.rel[self.pat_ptr[c]..self.pat_ptr[c + 1]];
+            // children in postorder before s: their updates are on top of the other stack, the
+            // last child topmost
+            let ctop = &mut tops[own ^ 1];
+            for &c in &child[child_ptr[s]..child_ptr[s + 1]] {
+                let rc = pat_ptr[c + 1] - pat_ptr[c];
+                let upd = &theirs[*ctop - rc * rc..*ctop];
+                let rel = &rel[pat_ptr[c]..pat_ptr[c + 1]];
+                let sp = split[c];
                 for bcol in 0..rc {
-                    let fc = rel[bcol] * m;
                     let uc = &upd[bcol * rc..(bcol + 1) * rc];
-                    for (a, &u) in uc.iter().enumerate() {
-                        f[rel[a] + fc] += u;
+                    let pc = rel[bcol];
+                    if bcol < sp {
+                        // a block column of s: every row lies in its L panel column
+                        let base = pc * m;
+                        for (a, &u) in uc.iter().enumerate() {
+                            slab[base + rel[a]] += u;
+                        }
+                    } else {
+                        // a column of R_s: block rows into U12, the others into F22
+                        let j = pc - nsz;
+                        let ub = m * nsz + j * nsz;
+                        for a in 0..sp {
+                            slab[ub + rel[a]] += uc[a];
+                        }
+                        let fb = j * r;
+                        for a in sp..rc {
+                            f22[fb + rel[a] - nsz] += uc[a];
+                        }
                     }
                 }
-                top -= rc * rc;
+                *ctop -= rc * rc;
             }
             // dense LU of the block, pivots inside it
             let fp = front_par(par, nsz, m);
-            let mut fm = MatMut::from_column_major_slice_mut(f, m, m);
-            let (mut top_rows, mut bottom) = fm.rb_mut().split_at_row_mut(nsz);
-            let (mut f11, mut f12) = top_rows.rb_mut().split_at_col_mut(nsz);
-            let piv = &mut self.piv[b..e];
-            let piv_inv = &mut self.piv_inv[..nsz];
+            let (lpanel, upanel) = slab.split_at_mut(m * nsz);
+            let mut lm = MatMut::from_column_major_slice_mut(lpanel, m, nsz);
+            let (mut f11, mut f21) = lm.rb_mut().split_at_row_mut(nsz);
+            let piv = &mut piv[b..e];
+            let piv_inv = &mut piv_inv[..nsz];
             let (info, _) = lu_in_place(
                 f11.rb_mut(),
                 piv,
                 piv_inv,
                 fp,
-                MemStack::new(&mut self.mem),
+                MemStack::new(mem),
                 Default::default(),
             );
             odd ^= info.transposition_count % 2 == 1;
@@ -482,11 +574,12 @@ impl<T: FactorScalar> Multifrontal<T> {
                 negative += (d < 0.0) as usize;
             }
             if r > 0 {
+                let mut f12 = MatMut::from_column_major_slice_mut(upanel, nsz, r);
                 // Π F12: rows of the block in pivot order
-                let w = &mut self.work[..nsz];
+                let w = &mut work[..nsz];
                 for col in 0..r {
                     for t in 0..nsz {
-                        w[t] = f12[(self.piv[b + t], col)];
+                        w[t] = f12[(piv[t], col)];
                     }
                     for t in 0..nsz {
                         f12[(t, col)] = w[t];
@@ -494,36 +587,14 @@ impl<T: FactorScalar> Multifrontal<T> {
                 }
                 let f11r = f11.rb();
                 solve_unit_lower_triangular_in_place(f11r, f12.rb_mut(), fp);
-                let (mut f21, mut f22) = bottom.rb_mut().split_at_col_mut(nsz);
                 // L21 U11 = F21  ⇔  U11ᵀ L21ᵀ = F21ᵀ
                 solve_lower_triangular_in_place(f11r.transpose(), f21.rb_mut().transpose_mut(), fp);
-                matmul(
-                    f22.rb_mut(),
-                    Accum::Add,
-                    f21.rb(),
-                    f12.rb(),
-                    T::of(-1.0),
-                    fp,
-                );
+                let f22 = MatMut::from_column_major_slice_mut(f22, r, r);
+                matmul(f22, Accum::Add, f21.rb(), f12.rb(), T::of(-1.0), fp);
             }
-            // store the panels, push the update
-            let lo = self.l_off[s];
-            for col in 0..nsz {
-                self.lu[lo + col * m..lo + (col + 1) * m]
-                    .copy_from_slice(&f[col * m..(col + 1) * m]);
-            }
-            let uo = self.u_off[s];
-            for col in 0..r {
-                let src = (nsz + col) * m;
-                self.lu[uo + col * nsz..uo + (col + 1) * nsz].copy_from_slice(&f[src..src + nsz]);
-            }
-            if self.has_parent[s] {
-                for col in 0..r {
-                    let src = (nsz + col) * m + nsz;
-                    self.stack[top + col * r..top + (col + 1) * r]
-                        .copy_from_slice(&f[src..src + r]);
-                }
-                top += r * r;
+            // the update stays where it was computed
+            if has_parent[s] {
+                tops[own] += r * r;
             }
         }
         let sign = if odd != (negative % 2 == 1) { -1 } else { 1 };
