@@ -408,7 +408,7 @@ fn md_row(r: &Row) -> String {
     let mark = if r.exact { "" } else { "≤ " };
     if r.numeric_s.is_nan() {
         return format!(
-            "| {} | {} | {} | {} | {} | – | {:.2} | {:.3e} | {:.2} | – | – | – |",
+            "| {} | {} | {} | {} | {} | {:.2} | {:.3e} | {:.2} | – | – | – |",
             r.nodes, r.dofs, r.ordering, r.lu, "–", r.fill, r.flops, r.symbolic_s
         );
     }
