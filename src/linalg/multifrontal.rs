@@ -40,7 +40,9 @@
 //! first-out: in postorder, between a child's push and its parent's pops, every push onto the
 //! same stack comes from a deeper node of another child's subtree and is popped by that subtree's
 //! own nodes. (Measured before this layout on the default beam: the panel and update copies
-//! were about half of the factorization's memory traffic.)
+//! were about half of the factorization's memory traffic.) Memory: the two stacks' peaks add up
+//! to at most about twice the peak of a single update stack, and the $m_s\times m_s$ front buffer
+//! of the largest supernode is no longer allocated.
 //!
 //! Precision ([`FactorScalar`]): the factors are stored in `f64`, or in `f32` for a
 //! preconditioner (the matrix and the right-hand sides stay `f64` and are rounded on entry; the
