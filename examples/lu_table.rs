@@ -408,8 +408,8 @@ fn md_row(r: &Row) -> String {
     let mark = if r.exact { "" } else { "≤ " };
     if r.numeric_s.is_nan() {
         return format!(
-            "| {} | {} | {} | {} | {} | {:.2} | {:.3e} | {:.2} | – | – | – |",
-            r.nodes, r.dofs, r.ordering, r.lu, "–", r.fill, r.flops, r.symbolic_s
+            "| {} | {} | {} | {} | – | {:.2} | {:.3e} | {:.2} | – | – | – |",
+            r.nodes, r.dofs, r.ordering, r.lu, r.fill, r.flops, r.symbolic_s
         );
     }
     let gf = r.flops / r.numeric_s / 1e9;

@@ -34,7 +34,7 @@ use std::path::Path;
 
 use anyhow::Context;
 
-use crate::common::{self, Ctx, Outcome};
+use crate::common::{self, Ctx, Job, Outcome};
 use metrics::{CostPoint, crossings, front, peak, rel_err, value_at};
 
 /// CPU time of the calling thread, s (Linux; `None` elsewhere).
@@ -190,30 +190,19 @@ fn run_one(
     Ok(m)
 }
 
-/// One run of the part: its folder name under the work directory, scene and overrides.
-struct Job {
-    name: String,
-    scene: &'static str,
-    set: Vec<String>,
-}
-
-/// Whether a run is one of the slowest (the FD and plain forward-AD Jacobians, whose cost grows
-/// with the number of unknowns per Jacobian, and the fine-mesh reference): they start first, so
-/// that with `--jobs N` the others fill the remaining threads around them.
-fn slow(job: &Job) -> bool {
-    job.name == "ref-fine"
-        || job
-            .set
+/// A run of the part; the slowest (the FD and plain forward-AD Jacobians, whose cost grows with
+/// the number of unknowns per Jacobian, and the fine-mesh reference) start first under `--jobs`.
+fn job(name: String, scene: &'static str, set: Vec<String>) -> Job {
+    let first = name == "ref-fine"
+        || set
             .iter()
-            .any(|s| s == "solver.jacobian=fd" || s == "solver.jacobian=ad")
-}
-
-/// Runs every job, `ctx.jobs` at a time, each on a thread of its own whose CPU time is its
-/// cost, and returns what each gave in the order of `jobs`. The slow ones start first.
-fn run_all(ctx: &Ctx, jobs: &[Job], c_star: f64) -> anyhow::Result<Vec<Measured>> {
-    common::run_parallel(jobs, ctx.jobs, slow, |job| {
-        run_one(ctx, job.scene, &job.set, &job.name, c_star)
-    })
+            .any(|s| s == "solver.jacobian=fd" || s == "solver.jacobian=ad");
+    Job {
+        name,
+        scene,
+        set,
+        first,
+    }
 }
 
 fn mesh_set(d0: f64, ratio: f64) -> Vec<String> {
@@ -353,30 +342,30 @@ pub fn run(ctx: &Ctx) -> anyhow::Result<()> {
 
     // Every run: the three references, then the cases.
     let mut jobs: Vec<Job> = vec![
-        Job {
-            name: "ref-base".into(),
-            scene: plan.static_scene,
-            set: base(&tight()),
-        },
-        Job {
-            name: "ref-fine".into(),
-            scene: plan.static_scene,
-            set: on_mesh(plan.d0_ref, &tight()),
-        },
-        Job {
-            name: "ref-disp".into(),
-            scene: plan.static_scene,
-            set: base(&[tight(), displacement()].concat()),
-        },
+        job("ref-base".into(), plan.static_scene, base(&tight())),
+        job(
+            "ref-fine".into(),
+            plan.static_scene,
+            on_mesh(plan.d0_ref, &tight()),
+        ),
+        job(
+            "ref-disp".into(),
+            plan.static_scene,
+            base(&[tight(), displacement()].concat()),
+        ),
     ];
     for (k, c) in cases.iter().enumerate() {
-        jobs.push(Job {
-            name: format!("{:02}-{}", k, c.label.replace(['=', ' ', '/'], "_")),
-            scene: c.scene,
-            set: c.set.clone(),
-        });
+        jobs.push(job(
+            format!("{:02}-{}", k, c.label.replace(['=', ' ', '/'], "_")),
+            c.scene,
+            c.set.clone(),
+        ));
     }
-    let mut all = run_all(ctx, &jobs, c_star)?.into_iter();
+    // each on a thread of its own whose CPU time is its cost, in the order of `jobs`
+    let mut all = common::run_parallel(&jobs, ctx.jobs, |j| {
+        run_one(ctx, j.scene, &j.set, &j.name, c_star)
+    })?
+    .into_iter();
     let (ref_base, ref_fine, ref_disp) = (
         all.next().context("ref-base")?,
         all.next().context("ref-fine")?,

@@ -90,21 +90,30 @@ impl Outcome {
     }
 }
 
+/// One run of a part: its folder name under the work directory, built-in scene and overrides.
+pub struct Job {
+    pub name: String,
+    pub scene: &'static str,
+    pub set: Vec<String>,
+    /// One of the part's slowest runs: started before the others under `--jobs`, so that the
+    /// rest fill the remaining threads around it.
+    pub first: bool,
+}
+
 /// Runs `run` on every job, `at_once` of them at a time, each on a worker thread of its own (the
-/// main thread's 8 MB stack), the jobs for which `first` holds started first; returns the results
-/// in the order of `jobs`. A run whose cost is the CPU time of its thread
-/// (`accuracy::thread_cpu`) is measured on the thread that runs it, so concurrent runs do not add
-/// to each other's cost (apart from sharing caches and the memory bus).
-pub fn run_parallel<J: Sync, R: Send>(
-    jobs: &[J],
+/// main thread's 8 MB stack), the jobs marked `first` started first; returns the results in the
+/// order of `jobs`. A run whose cost is the CPU time of its thread (`accuracy::thread_cpu`) is
+/// measured on the thread that runs it, so concurrent runs do not add to each other's cost (apart
+/// from sharing caches and the memory bus).
+pub fn run_parallel<R: Send>(
+    jobs: &[Job],
     at_once: usize,
-    first: impl Fn(&J) -> bool,
-    run: impl Fn(&J) -> anyhow::Result<R> + Sync,
+    run: impl Fn(&Job) -> anyhow::Result<R> + Sync,
 ) -> anyhow::Result<Vec<R>> {
     use std::sync::Mutex;
     use std::sync::atomic::{AtomicUsize, Ordering};
-    let mut order: Vec<usize> = (0..jobs.len()).filter(|&j| first(&jobs[j])).collect();
-    order.extend((0..jobs.len()).filter(|&j| !first(&jobs[j])));
+    let mut order: Vec<usize> = (0..jobs.len()).filter(|&j| jobs[j].first).collect();
+    order.extend((0..jobs.len()).filter(|&j| !jobs[j].first));
     let next = AtomicUsize::new(0);
     let done: Vec<Mutex<Option<anyhow::Result<R>>>> =
         jobs.iter().map(|_| Mutex::new(None)).collect();

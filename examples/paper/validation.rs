@@ -29,7 +29,7 @@ use ldpm::io::plot::{Panel, Series, write_plot};
 use crate::accuracy::figures::{self, Chart, Curve};
 use crate::accuracy::metrics;
 use crate::accuracy::thread_cpu;
-use crate::common::{self, Ctx, Outcome};
+use crate::common::{self, Ctx, Job, Outcome};
 
 /// Sizes of the part.
 struct Plan {
@@ -182,15 +182,6 @@ impl Run {
     }
 }
 
-/// One run of the part (see `run_part`).
-struct Job {
-    name: String,
-    scene: &'static str,
-    set: Vec<String>,
-    /// The largest specimen of its family: started first under `--jobs`.
-    large: bool,
-}
-
 /// The overrides of the biaxial run at load ratio `r_` (σ1:σ2), with its target.
 fn biaxial_set(plan: &Plan, r_: &[f64; 2]) -> Vec<String> {
     let tension = r_[0].abs().max(r_[1].abs()) == r_[0].max(r_[1]);
@@ -296,7 +287,7 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
             name: format!("uc-{label}"),
             scene,
             set: set.clone(),
-            large: *label == "cylinder",
+            first: *label == "cylinder",
         });
     }
     for r_ in &plan.ratios {
@@ -304,7 +295,7 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
             name: format!("biaxial_{}_{}", r_[0], r_[1]),
             scene: plan.biaxial_scene,
             set: biaxial_set(&plan, r_),
-            large: false,
+            first: false,
         });
     }
     for &d in &plan.diameters {
@@ -316,7 +307,7 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
             name: format!("splitting_D{d}"),
             scene: plan.splitting_scene,
             set,
-            large: plan.diameters.last() == Some(&d),
+            first: plan.diameters.last() == Some(&d),
         });
     }
     for &d in &plan.depths {
@@ -330,16 +321,13 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
             name: format!("bending_D{d}"),
             scene: plan.bending_scene,
             set,
-            large: plan.depths.last() == Some(&d),
+            first: plan.depths.last() == Some(&d),
         });
     }
-    let mut done = common::run_parallel(
-        &jobs,
-        ctx.jobs,
-        |j| j.large,
-        |j| run_case(ctx, j.scene, &j.set, &j.name),
-    )?
-    .into_iter();
+    // the largest specimen of each family is marked `first`
+    let mut done =
+        common::run_parallel(&jobs, ctx.jobs, |j| run_case(ctx, j.scene, &j.set, &j.name))?
+            .into_iter();
     let mut next = || done.next().context("a run of the plan is missing");
 
     // 1. Unconfined compression.
