@@ -171,6 +171,54 @@ fn measure(out: &Outcome, cpu: f64, c_star: f64) -> anyhow::Result<Measured> {
     })
 }
 
+/// The record of a finished run, `measured.tsv` in its work folder: what `--resume` reads back.
+const RECORD: &str = "measured.tsv";
+
+impl Measured {
+    /// One `key<TAB>value` line per field, after the scene and overrides the run was made with.
+    fn record(&self, scene: &str, set: &[String]) -> String {
+        let mut s = format!("scene\t{scene}\nset\t{}\n", set.join(" "));
+        for (k, v) in [
+            ("status", self.status.clone()),
+            ("reason", self.reason.replace(['\t', '\n'], " ")),
+            ("cpu", format!("{:e}", self.cpu)),
+            ("wall", format!("{:e}", self.wall)),
+            ("peak", format!("{:e}", self.peak)),
+            ("dissipated", format!("{:e}", self.dissipated)),
+            ("increments", self.increments.to_string()),
+            ("iterations", self.iterations.to_string()),
+            ("steps", self.steps.to_string()),
+            ("unknowns", self.unknowns.to_string()),
+        ] {
+            s.push_str(&format!("{k}\t{v}\n"));
+        }
+        s
+    }
+
+    /// Reads a record back if it was made with this scene and these overrides (else `None`).
+    fn from_record(text: &str, scene: &str, set: &[String]) -> Option<Measured> {
+        let map: std::collections::HashMap<&str, &str> =
+            text.lines().filter_map(|l| l.split_once('\t')).collect();
+        if map.get("scene") != Some(&scene) || map.get("set").copied() != Some(&set.join(" ")) {
+            return None;
+        }
+        let f = |k: &str| map.get(k)?.parse::<f64>().ok();
+        let n = |k: &str| map.get(k)?.parse::<usize>().ok();
+        Some(Measured {
+            status: map.get("status")?.to_string(),
+            reason: map.get("reason")?.to_string(),
+            cpu: f("cpu")?,
+            wall: f("wall")?,
+            peak: f("peak")?,
+            dissipated: f("dissipated")?,
+            increments: n("increments")?,
+            iterations: n("iterations")?,
+            steps: n("steps")?,
+            unknowns: n("unknowns")?,
+        })
+    }
+}
+
 fn run_one(
     ctx: &Ctx,
     scene: &str,
@@ -179,10 +227,20 @@ fn run_one(
     c_star: f64,
 ) -> anyhow::Result<Measured> {
     let dir = ctx.work.join("accuracy").join(name);
+    if ctx.resume {
+        let old = std::fs::read_to_string(dir.join(RECORD)).unwrap_or_default();
+        if let Some(m) = Measured::from_record(&old, scene, set) {
+            println!("  {name}: kept from {} ({})", dir.display(), m.status);
+            return Ok(m);
+        }
+    }
     let t0 = thread_cpu().unwrap_or(f64::NAN);
     let out = common::run_scene(scene, set, &dir).with_context(|| format!("run {name}"))?;
     let cpu = thread_cpu().unwrap_or(f64::NAN) - t0;
     let m = measure(&out, cpu, c_star)?;
+    // Written as soon as the run ends, so that a study cut off later keeps it (`--resume`).
+    std::fs::write(dir.join(RECORD), m.record(scene, set))
+        .with_context(|| format!("writing {}", dir.join(RECORD).display()))?;
     println!(
         "  {name}: {} peak {:.2} N, D({c_star}) {:.3} N·mm, {:.2} s CPU, {:.2} s wall",
         m.status, m.peak, m.dissipated, m.cpu, m.wall

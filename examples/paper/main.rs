@@ -6,7 +6,8 @@
 //! runs (see `paper/README.md` for each part's runtime). `--smoke` (used by
 //! `tests/paper_quick.rs`) cuts the quick size further, to check the harness and its tables.
 //! `--jobs N` runs N of the accuracy or validation part's runs at once (each measured by its own
-//! thread's CPU time). Each part writes CSV and Markdown tables and PNG/SVG figures into its own
+//! thread's CPU time); `--resume` makes the accuracy part keep the runs an earlier, cut-off study
+//! finished (each run's record is written as it ends). Each part writes CSV and Markdown tables and PNG/SVG figures into its own
 //! folder, and nothing under `paper/results/` is hand-edited.
 
 mod ablation;
@@ -29,7 +30,7 @@ const PARTS: &[&str] = &["ablation", "explicit", "accuracy", "validation"];
 
 fn usage() -> String {
     format!(
-        "usage: paper <all|{}> [--quick | --smoke] [--out DIR] [--jobs N]",
+        "usage: paper <all|{}> [--quick | --smoke] [--out DIR] [--jobs N] [--resume]",
         PARTS.join("|")
     )
 }
@@ -41,12 +42,14 @@ fn main() -> anyhow::Result<()> {
     let mut smoke = false;
     let mut out: Option<PathBuf> = None;
     let mut jobs = 1usize;
+    let mut resume = false;
     let mut rest = Vec::new();
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--quick" => quick = true,
             "--smoke" => smoke = true,
+            "--resume" => resume = true,
             "--out" => out = Some(PathBuf::from(it.next().context("--out needs a directory")?)),
             "--jobs" => {
                 let n = it.next().context("--jobs needs a number")?;
@@ -67,6 +70,7 @@ fn main() -> anyhow::Result<()> {
     let what = what.unwrap_or_else(|| "all".into());
     let mut ctx = common::Ctx::with_smoke(quick, smoke, out, rest)?;
     ctx.jobs = jobs;
+    ctx.resume = resume;
     let parts: Vec<&str> = match what.as_str() {
         "all" => PARTS.to_vec(),
         p if PARTS.contains(&p) => vec![p],
