@@ -171,16 +171,12 @@ fn measure(out: &Outcome, cpu: f64, c_star: f64) -> anyhow::Result<Measured> {
     })
 }
 
-/// The record of a finished run, `measured.tsv` in its work folder: what `--resume` reads back.
-const RECORD: &str = "measured.tsv";
-
 impl Measured {
-    /// One `key<TAB>value` line per field, after the scene and overrides the run was made with.
-    fn record(&self, scene: &str, set: &[String]) -> String {
-        let mut s = format!("scene\t{scene}\nset\t{}\n", set.join(" "));
-        for (k, v) in [
+    /// The fields of the run's record (`common::write_record`).
+    fn fields(&self) -> Vec<(&'static str, String)> {
+        vec![
             ("status", self.status.clone()),
-            ("reason", self.reason.replace(['\t', '\n'], " ")),
+            ("reason", self.reason.clone()),
             ("cpu", format!("{:e}", self.cpu)),
             ("wall", format!("{:e}", self.wall)),
             ("peak", format!("{:e}", self.peak)),
@@ -189,24 +185,17 @@ impl Measured {
             ("iterations", self.iterations.to_string()),
             ("steps", self.steps.to_string()),
             ("unknowns", self.unknowns.to_string()),
-        ] {
-            s.push_str(&format!("{k}\t{v}\n"));
-        }
-        s
+        ]
     }
 
-    /// Reads a record back if it was made with this scene and these overrides (else `None`).
-    fn from_record(text: &str, scene: &str, set: &[String]) -> Option<Measured> {
-        let map: std::collections::HashMap<&str, &str> =
-            text.lines().filter_map(|l| l.split_once('\t')).collect();
-        if map.get("scene") != Some(&scene) || map.get("set").copied() != Some(&set.join(" ")) {
-            return None;
-        }
-        let f = |k: &str| map.get(k)?.parse::<f64>().ok();
-        let n = |k: &str| map.get(k)?.parse::<usize>().ok();
+    /// Reads the record in `dir` back if it was made with this scene and these overrides.
+    fn from_record(dir: &Path, scene: &str, set: &[String]) -> Option<Measured> {
+        let map = common::read_record(dir, scene, set)?;
+        let f = |k: &str| common::field::<f64>(&map, k);
+        let n = |k: &str| common::field::<usize>(&map, k);
         Some(Measured {
-            status: map.get("status")?.to_string(),
-            reason: map.get("reason")?.to_string(),
+            status: map.get("status")?.clone(),
+            reason: map.get("reason")?.clone(),
             cpu: f("cpu")?,
             wall: f("wall")?,
             peak: f("peak")?,
@@ -228,8 +217,7 @@ fn run_one(
 ) -> anyhow::Result<Measured> {
     let dir = ctx.work.join("accuracy").join(name);
     if ctx.resume {
-        let old = std::fs::read_to_string(dir.join(RECORD)).unwrap_or_default();
-        if let Some(m) = Measured::from_record(&old, scene, set) {
+        if let Some(m) = Measured::from_record(&dir, scene, set) {
             println!("  {name}: kept from {} ({})", dir.display(), m.status);
             return Ok(m);
         }
@@ -239,8 +227,7 @@ fn run_one(
     let cpu = thread_cpu().unwrap_or(f64::NAN) - t0;
     let m = measure(&out, cpu, c_star)?;
     // Written as soon as the run ends, so that a study cut off later keeps it (`--resume`).
-    std::fs::write(dir.join(RECORD), m.record(scene, set))
-        .with_context(|| format!("writing {}", dir.join(RECORD).display()))?;
+    common::write_record(&dir, scene, set, &m.fields())?;
     println!(
         "  {name}: {} peak {:.2} N, D({c_star}) {:.3} N·mm, {:.2} s CPU, {:.2} s wall",
         m.status, m.peak, m.dissipated, m.cpu, m.wall
@@ -720,4 +707,39 @@ fn write_plan(p: &Path, plan: &Plan) -> anyhow::Result<()> {
         plan.mass_scalings
     );
     std::fs::write(p, s).with_context(|| format!("writing {}", p.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_measured_run_survives_its_record() {
+        let dir = std::env::temp_dir().join(format!("ldpm-paper-acc-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let m = Measured {
+            status: "completed".into(),
+            reason: String::new(),
+            cpu: 1234.5678,
+            wall: 1240.25,
+            peak: 1175.3859372,
+            dissipated: f64::NAN,
+            increments: 45,
+            iterations: 301,
+            steps: 0,
+            unknowns: 4701,
+        };
+        let set = vec!["solver.jacobian=fd".to_string()];
+        common::write_record(&dir, "three_point_bending_quick", &set, &m.fields()).unwrap();
+        let r = Measured::from_record(&dir, "three_point_bending_quick", &set).unwrap();
+        assert_eq!((r.status.as_str(), r.reason.as_str()), ("completed", ""));
+        assert_eq!((r.cpu, r.wall, r.peak), (m.cpu, m.wall, m.peak));
+        // a run that did not reach the target keeps its NaN (written "NaN", read back as NaN)
+        assert!(r.dissipated.is_nan());
+        assert_eq!(
+            (r.increments, r.iterations, r.steps, r.unknowns),
+            (45, 301, 0, 4701)
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

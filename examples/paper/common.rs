@@ -149,6 +149,70 @@ pub fn run_parallel<R: Send>(
         .collect()
 }
 
+/// The record of a finished run of the accuracy or validation part: `measured.tsv` in the run's
+/// work folder, one `key<TAB>value` line per field after the scene, the overrides and the machine
+/// it was made with. Written as soon as the run ends, so that a study cut off later keeps it;
+/// `--resume` reads it back instead of making the run again.
+pub const RECORD: &str = "measured.tsv";
+
+/// Writes the record of a run made with `scene` and `set` into `dir`.
+pub fn write_record(
+    dir: &Path,
+    scene: &str,
+    set: &[String],
+    fields: &[(&str, String)],
+) -> anyhow::Result<()> {
+    let clean = |v: &str| v.replace(['\t', '\n', '\r'], " ");
+    let mut s = format!(
+        "scene\t{scene}\nset\t{}\nmachine\t{}\n",
+        clean(&set.join(" ")),
+        clean(&machine())
+    );
+    for (k, v) in fields {
+        s.push_str(&format!("{k}\t{}\n", clean(v)));
+    }
+    let path = dir.join(RECORD);
+    std::fs::write(&path, s).with_context(|| format!("writing {}", path.display()))
+}
+
+/// The fields of the record in `dir` if it exists and was made with this scene and these
+/// overrides (else `None`: the run is made again). A record from another machine is used and
+/// said so, since its times were measured there.
+pub fn read_record(
+    dir: &Path,
+    scene: &str,
+    set: &[String],
+) -> Option<std::collections::HashMap<String, String>> {
+    let text = std::fs::read_to_string(dir.join(RECORD)).ok()?;
+    let map: std::collections::HashMap<String, String> = text
+        .lines()
+        .filter_map(|l| l.split_once('\t'))
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    let same = map.get("scene").map(String::as_str) == Some(scene)
+        && map.get("set") == Some(&set.join(" ").replace(['\t', '\n', '\r'], " "));
+    if !same {
+        return None;
+    }
+    if map.get("machine") != Some(&machine()) {
+        println!(
+            "  note: {} was measured on {}",
+            dir.display(),
+            map.get("machine")
+                .map_or("an unrecorded machine", String::as_str)
+        );
+    }
+    Some(map)
+}
+
+/// A record's field `key` parsed as `T` (`None` when absent or malformed).
+pub fn field<T: std::str::FromStr>(
+    map: &std::collections::HashMap<String, String>,
+    key: &str,
+) -> Option<T> {
+    map.get(key)?.parse().ok()
+}
+
 /// Runs built-in scene `name` with `--set`-style overrides into `dir` (replaced), quietly.
 pub fn run_scene(name: &str, set: &[String], dir: &Path) -> anyhow::Result<Outcome> {
     let text =
@@ -529,4 +593,47 @@ pub fn sig(v: f64, n: usize) -> String {
 /// Megabytes (10^6 bytes) as a table cell.
 pub fn mb(bytes: f64) -> String {
     sig(bytes / 1e6, 3)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("ldpm-paper-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn a_record_is_read_back_only_for_the_inputs_it_was_made_with() {
+        let dir = scratch("record");
+        let set = vec!["particles.d0=6".to_string(), "solver.tolerance=1e-4".into()];
+        let fields = [
+            ("status", "stopped".to_string()),
+            (
+                "reason",
+                "did not converge\tat increment 3\n(residual grew)".into(),
+            ),
+            ("cpu", format!("{:e}", 12.345678901234567)),
+        ];
+        write_record(&dir, "three_point_bending_quick", &set, &fields).unwrap();
+        let m = read_record(&dir, "three_point_bending_quick", &set).expect("same inputs");
+        assert_eq!(m["status"], "stopped");
+        // tabs and line breaks in a value become spaces: one field per line
+        assert_eq!(
+            m["reason"],
+            "did not converge at increment 3 (residual grew)"
+        );
+        // `{:e}` prints the shortest representation that reads back to the same f64
+        assert_eq!(field::<f64>(&m, "cpu"), Some(12.345678901234567));
+        assert_eq!(field::<usize>(&m, "status"), None);
+        // another scene, another override, or one override fewer: made again
+        assert!(read_record(&dir, "three_point_bending_small", &set).is_none());
+        let other = vec!["particles.d0=5".to_string(), "solver.tolerance=1e-4".into()];
+        assert!(read_record(&dir, "three_point_bending_quick", &other).is_none());
+        assert!(read_record(&dir, "three_point_bending_quick", &set[..1]).is_none());
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(read_record(&dir, "three_point_bending_quick", &set).is_none());
+    }
 }

@@ -29,7 +29,7 @@ use ldpm::io::plot::{Panel, Series, write_plot};
 use crate::accuracy::figures::{self, Chart, Curve};
 use crate::accuracy::metrics;
 use crate::accuracy::thread_cpu;
-use crate::common::{self, Ctx, Job, Outcome};
+use crate::common::{self, Ctx, Job};
 
 /// Sizes of the part.
 struct Plan {
@@ -150,27 +150,99 @@ fn krylov() -> Vec<String> {
     ]
 }
 
+/// What the part reads of a run's `summary.json`: kept in the run's record so that `--resume`
+/// can use a run made earlier (its curves are read again from its `response.csv`).
+struct Brief {
+    status: String,
+    reason: String,
+    particles: usize,
+    unknowns: usize,
+    increments: usize,
+    peak_load: f64,
+    peak_control: f64,
+    final_control: f64,
+    dissipated: f64,
+    wall: f64,
+}
+
+impl Brief {
+    fn of(s: &ldpm::run::Summary) -> Self {
+        Brief {
+            status: s.status.name().into(),
+            reason: s.reason.clone().unwrap_or_default(),
+            particles: s.mesh.particles,
+            unknowns: s.unknowns,
+            increments: s.increments,
+            peak_load: s.peak_load,
+            peak_control: s.peak_control,
+            final_control: s.final_control,
+            dissipated: s.dissipated,
+            wall: s.wall_seconds.total,
+        }
+    }
+
+    fn fields(&self, cpu: f64) -> Vec<(&'static str, String)> {
+        vec![
+            ("status", self.status.clone()),
+            ("reason", self.reason.clone()),
+            ("particles", self.particles.to_string()),
+            ("unknowns", self.unknowns.to_string()),
+            ("increments", self.increments.to_string()),
+            ("peak_load", format!("{:e}", self.peak_load)),
+            ("peak_control", format!("{:e}", self.peak_control)),
+            ("final_control", format!("{:e}", self.final_control)),
+            ("dissipated", format!("{:e}", self.dissipated)),
+            ("wall", format!("{:e}", self.wall)),
+            ("cpu", format!("{cpu:e}")),
+        ]
+    }
+
+    /// The brief and the CPU time of the record in `dir`, if it was made with these inputs.
+    fn from_record(dir: &Path, scene: &str, set: &[String]) -> Option<(Self, f64)> {
+        let m = common::read_record(dir, scene, set)?;
+        let f = |k: &str| common::field::<f64>(&m, k);
+        let n = |k: &str| common::field::<usize>(&m, k);
+        Some((
+            Brief {
+                status: m.get("status")?.clone(),
+                reason: m.get("reason")?.clone(),
+                particles: n("particles")?,
+                unknowns: n("unknowns")?,
+                increments: n("increments")?,
+                peak_load: f("peak_load")?,
+                peak_control: f("peak_control")?,
+                final_control: f("final_control")?,
+                dissipated: f("dissipated")?,
+                wall: f("wall")?,
+            },
+            f("cpu")?,
+        ))
+    }
+}
+
 /// One finished run with its cost.
 struct Run {
     name: String,
-    out: Outcome,
+    brief: Brief,
+    columns: Vec<String>,
+    rows: Vec<Vec<f64>>,
+    /// The run's folder (its VTU pieces give the crack picture).
+    dir: std::path::PathBuf,
     cpu: f64,
 }
 
 impl Run {
-    fn status(&self) -> &'static str {
-        self.out.summary.status.name()
+    fn status(&self) -> &str {
+        &self.brief.status
     }
     fn reason(&self) -> String {
-        self.out
-            .summary
-            .reason
-            .clone()
-            .unwrap_or_default()
-            .replace(['\n', ',', '|'], " ")
+        self.brief.reason.replace(['\n', ',', '|'], " ")
     }
     fn col(&self, c: &str) -> Vec<f64> {
-        self.out.column(c).unwrap_or_default()
+        match self.columns.iter().position(|x| x == c) {
+            Some(k) => self.rows.iter().map(|r| r[k]).collect(),
+            None => Vec::new(),
+        }
     }
     /// Whether the load fell after its peak (so the peak is the run's strength, not a lower bound).
     fn past_peak(&self) -> bool {
@@ -201,27 +273,47 @@ fn run_case(ctx: &Ctx, scene: &str, set: &[String], name: &str) -> anyhow::Resul
     let mut set = set.to_vec();
     // Only the last state's VTU piece is needed (the crack picture); it is always written.
     set.push("output.vtu_every=100000".into());
+    if ctx.resume
+        && let Some((brief, cpu)) = Brief::from_record(&dir, scene, &set)
+    {
+        let (columns, rows) = ldpm::io::response::read_response(&dir.join("response.csv"))?;
+        println!("  {name}: kept from {} ({})", dir.display(), brief.status);
+        return Ok(Run {
+            name: name.into(),
+            brief,
+            columns,
+            rows,
+            dir,
+            cpu,
+        });
+    }
     let t0 = thread_cpu().unwrap_or(f64::NAN);
     let out = common::run_scene(scene, &set, &dir).with_context(|| format!("run {name}"))?;
     let cpu = thread_cpu().unwrap_or(f64::NAN) - t0;
-    let s = &out.summary;
+    let brief = Brief::of(&out.summary);
+    // Written as soon as the run ends, so that a part cut off later keeps it (`--resume`).
+    common::write_record(&dir, scene, &set, &brief.fields(cpu))?;
     println!(
         "  {name}: {} after {} increments, peak {:.4e} N at {:.4e}, final control {:.4e}, \
          {:.1} s CPU{}",
-        s.status.name(),
-        s.increments,
-        s.peak_load,
-        s.peak_control,
-        s.final_control,
+        brief.status,
+        brief.increments,
+        brief.peak_load,
+        brief.peak_control,
+        brief.final_control,
         cpu,
-        s.reason
-            .as_ref()
-            .map(|r| format!(" ({r})"))
-            .unwrap_or_default()
+        if brief.reason.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", brief.reason)
+        }
     );
     Ok(Run {
         name: name.into(),
-        out,
+        brief,
+        columns: out.columns,
+        rows: out.rows,
+        dir,
         cpu,
     })
 }
@@ -245,7 +337,7 @@ fn picture(
     threshold: f64,
 ) -> Option<(String, crack::CrackStats)> {
     let go = || -> anyhow::Result<crack::CrackStats> {
-        let vtu = crack::last_facet_piece(&r.out.dir)?;
+        let vtu = crack::last_facet_piece(&r.dir)?;
         crack::render(
             &vtu,
             &dir.join(file),
@@ -585,7 +677,7 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
             f4(sn),
             if r.past_peak() { "peak" } else { "lower bound" }.into(),
             r.status().into(),
-            r.out.summary.increments.to_string(),
+            r.brief.increments.to_string(),
             format!("{:.1}", r.cpu),
         ]);
         if d == plan.diameters[plan.diameters.len() / 2]
@@ -663,7 +755,7 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
         let (t, span) = (50.0, 2.5 * d);
         let sn = metrics::bending_nominal(p, span, t, d);
         bend_pts.push((d, sn));
-        let gf = r.out.summary.dissipated / (0.5 * d * t);
+        let gf = r.brief.dissipated / (0.5 * d * t);
         bend_rows.push(vec![
             format!("{d}"),
             f4(p),
@@ -671,8 +763,8 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
             f4(gf),
             if r.past_peak() { "peak" } else { "lower bound" }.into(),
             r.status().into(),
-            r.out.summary.increments.to_string(),
-            f4(r.out.summary.final_control),
+            r.brief.increments.to_string(),
+            f4(r.brief.final_control),
             format!("{:.1}", r.cpu),
         ]);
         cmod_curves.push((format!("D = {d} mm"), r.col("cmod"), r.col("load")));
@@ -769,12 +861,12 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
     let run_rows: Vec<Vec<String>> = runs
         .iter()
         .map(|r| {
-            let s = &r.out.summary;
+            let s = &r.brief;
             vec![
                 r.name.clone(),
                 r.status().into(),
                 r.reason(),
-                s.mesh.particles.to_string(),
+                s.particles.to_string(),
                 s.unknowns.to_string(),
                 s.increments.to_string(),
                 f4(s.peak_load),
@@ -782,7 +874,7 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
                 format!("{:.4e}", s.final_control),
                 if r.past_peak() { "yes" } else { "no" }.into(),
                 format!("{:.1}", r.cpu),
-                format!("{:.1}", s.wall_seconds.total),
+                format!("{:.1}", s.wall),
             ]
         })
         .collect();
@@ -898,4 +990,56 @@ fn plot_lines(
 
 pub fn run(ctx: &Ctx) -> anyhow::Result<()> {
     run_part(ctx)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_validation_run_brief_survives_its_record() {
+        let dir = std::env::temp_dir().join(format!("ldpm-paper-val-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let b = Brief {
+            status: "stopped".into(),
+            reason: "arc-length constraint has no real root".into(),
+            particles: 2317,
+            unknowns: 13819,
+            increments: 59,
+            peak_load: 7565.25,
+            peak_control: 0.0123,
+            final_control: 0.0131,
+            dissipated: 3.75e-1,
+            wall: 88.5,
+        };
+        let set = vec!["specimen.diameter=76".to_string()];
+        common::write_record(&dir, "tensile_splitting_d76", &set, &b.fields(80.25)).unwrap();
+        let (r, cpu) = Brief::from_record(&dir, "tensile_splitting_d76", &set).unwrap();
+        assert_eq!(cpu, 80.25);
+        assert_eq!(
+            (r.status.as_str(), r.reason.as_str()),
+            (b.status.as_str(), b.reason.as_str())
+        );
+        assert_eq!(
+            (r.particles, r.unknowns, r.increments),
+            (b.particles, b.unknowns, b.increments)
+        );
+        assert_eq!(
+            [
+                r.peak_load,
+                r.peak_control,
+                r.final_control,
+                r.dissipated,
+                r.wall
+            ],
+            [
+                b.peak_load,
+                b.peak_control,
+                b.final_control,
+                b.dissipated,
+                b.wall
+            ]
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
