@@ -27,9 +27,9 @@ pub struct Ctx {
     /// Its cost measure is the CPU time of each run's own thread, so concurrent runs do not add to
     /// each other's cost, apart from sharing the caches and the memory bus.
     pub jobs: usize,
-    /// `--resume`: the accuracy part keeps the runs of an earlier, cut-off study whose record
-    /// (`measured.tsv` in the run's work folder) was made with the same scene and overrides, and
-    /// makes only the others. Each kept run's times are those it was measured with.
+    /// `--resume`: the accuracy and validation parts keep the runs of an earlier, cut-off study
+    /// whose record (`RECORD` in the run's work folder) was made with the same scene and
+    /// overrides, and make only the others. Each kept run's times are those it was measured with.
     pub resume: bool,
 }
 

@@ -6,8 +6,9 @@
 //! runs (see `paper/README.md` for each part's runtime). `--smoke` (used by
 //! `tests/paper_quick.rs`) cuts the quick size further, to check the harness and its tables.
 //! `--jobs N` runs N of the accuracy or validation part's runs at once (each measured by its own
-//! thread's CPU time); `--resume` makes the accuracy part keep the runs an earlier, cut-off study
-//! finished (each run's record is written as it ends). Each part writes CSV and Markdown tables and PNG/SVG figures into its own
+//! thread's CPU time); `--resume` makes those two parts keep the runs an earlier, cut-off study
+//! finished (each run's record is written as it ends). Each part writes CSV and Markdown tables
+//! and PNG/SVG figures into its own
 //! folder, and nothing under `paper/results/` is hand-edited.
 
 mod ablation;
