@@ -37,13 +37,6 @@ use anyhow::Context;
 use crate::common::{self, Ctx, Job, Outcome};
 use metrics::{CostPoint, crossings, front, peak, rel_err, value_at};
 
-/// CPU time of the calling thread, s (Linux; `None` elsewhere).
-pub fn thread_cpu() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
-    Some(ns * 1e-9)
-}
-
 /// Sizes of the study.
 struct Plan {
     /// Static scene on the study mesh and its target (mm).
@@ -222,10 +215,13 @@ fn run_one(
             return Ok(m);
         }
     }
-    let t0 = thread_cpu().unwrap_or(f64::NAN);
-    let out = common::run_scene(scene, set, &dir).with_context(|| format!("run {name}"))?;
-    let cpu = thread_cpu().unwrap_or(f64::NAN) - t0;
-    let m = measure(&out, cpu, c_star)?;
+    let run = common::run_scene_timed(scene, set, &dir, ctx.resume)
+        .with_context(|| format!("run {name}"))?;
+    if let Some(k) = run.resumed_from {
+        println!("  {name}: went on from its checkpoint at increment {k}");
+    }
+    let mut m = measure(&run.out, run.cpu, c_star)?;
+    m.wall = run.wall;
     // Written as soon as the run ends, so that a study cut off later keeps it (`--resume`).
     common::write_record(&dir, scene, set, &m.fields())?;
     println!(

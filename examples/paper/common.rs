@@ -107,7 +107,7 @@ pub struct Job {
 
 /// Runs `run` on every job, `at_once` of them at a time, each on a worker thread of its own (the
 /// main thread's 8 MB stack), the jobs marked `first` started first; returns the results in the
-/// order of `jobs`. A run whose cost is the CPU time of its thread (`accuracy::thread_cpu`) is
+/// order of `jobs`. A run whose cost is the CPU time of its thread (`thread_cpu`) is
 /// measured on the thread that runs it, so concurrent runs do not add to each other's cost (apart
 /// from sharing caches and the memory bus).
 pub fn run_parallel<R: Send>(
@@ -213,29 +213,168 @@ pub fn field<T: std::str::FromStr>(
     map.get(key)?.parse().ok()
 }
 
-/// Runs built-in scene `name` with `--set`-style overrides into `dir` (replaced), quietly.
-pub fn run_scene(name: &str, set: &[String], dir: &Path) -> anyhow::Result<Outcome> {
-    let text =
-        ldpm::scene::builtin::get(name).with_context(|| format!("no built-in scene '{name}'"))?;
-    run_text(text, name, set, dir)
+/// CPU time of the calling thread, s (Linux; `None` elsewhere).
+pub fn thread_cpu() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
 }
 
-/// Runs the scene `text` (named `name` in messages) with overrides into `dir` (replaced).
-pub fn run_text(text: &str, name: &str, set: &[String], dir: &Path) -> anyhow::Result<Outcome> {
+/// The cost of a measured run so far, one line per converged increment (explicit: output row):
+/// `increment<TAB>cpu_s<TAB>wall_s`, appended as the run goes, in the run's folder. With the
+/// run's checkpoint it lets `--resume` continue a run that was cut off in the middle: the run
+/// goes on from its checkpoint (which computes exactly what the uninterrupted run computes,
+/// `ldpm::run::checkpoint`), and its cost is the cost up to the checkpoint's increment, read
+/// here, plus that of the rest. The work done after the checkpoint and lost with the cut is
+/// counted once, in the part that redoes it.
+pub const PROGRESS: &str = "progress.tsv";
+
+/// A measured run: its outcome, its cost (this thread's CPU seconds and wall seconds, from the
+/// scene's parsing to the end, summed over the pieces of a resumed run) and, for a resumed run,
+/// the increment it went on from.
+pub struct Timed {
+    pub out: Outcome,
+    pub cpu: f64,
+    pub wall: f64,
+    pub resumed_from: Option<usize>,
+}
+
+/// Hooks that append the run's cost to its progress file after every converged increment.
+struct Progress {
+    file: std::fs::File,
+    cpu0: f64,
+    t0: std::time::Instant,
+    /// Cost of the pieces before this one (CPU, wall).
+    before: (f64, f64),
+}
+
+impl Progress {
+    fn now(&self) -> (f64, f64) {
+        (
+            self.before.0 + thread_cpu().unwrap_or(f64::NAN) - self.cpu0,
+            self.before.1 + self.t0.elapsed().as_secs_f64(),
+        )
+    }
+}
+
+impl Hooks for Progress {
+    fn increment(&mut self, increment: usize, _lambda: f64, _control: f64, _load: f64) {
+        use std::io::Write as _;
+        let (cpu, wall) = self.now();
+        // A progress line that cannot be written only loses the option to resume from here.
+        let _ = writeln!(self.file, "{increment}\t{cpu:e}\t{wall:e}");
+    }
+}
+
+/// Where a cut-off run in `dir` can go on from: its checkpoint (of this setup's scene, past
+/// increment 0), the cost up to the checkpoint's increment, and the progress lines up to it.
+fn resume_point(
+    setup: &Setup,
+    dir: &Path,
+) -> Option<(ldpm::run::Checkpoint, usize, (f64, f64), String)> {
+    let ckpt = ldpm::run::Checkpoint::read(dir).ok()?;
+    ckpt.check_scene(&setup.scene).ok()?;
+    let k = ckpt.count("counters", 0).ok()?;
+    if k == 0 {
+        return None;
+    }
+    let text = std::fs::read_to_string(dir.join(PROGRESS)).ok()?;
+    let (mut kept, mut at) = (String::new(), None);
+    for line in text.lines() {
+        let mut f = line.split('\t');
+        let (Some(i), Some(c), Some(w)) = (f.next(), f.next(), f.next()) else {
+            continue;
+        };
+        let (Ok(i), Ok(c), Ok(w)) = (i.parse::<usize>(), c.parse::<f64>(), w.parse::<f64>()) else {
+            continue;
+        };
+        if i <= k {
+            kept.push_str(line);
+            kept.push('\n');
+        }
+        if i == k {
+            at = Some((c, w));
+        }
+    }
+    Some((ckpt, k, at?, kept))
+}
+
+/// Runs built-in scene `name` with overrides into `dir`, measuring its cost ([`Timed`]) and
+/// writing its [`PROGRESS`]. With `resume`, a run cut off in `dir` with a checkpoint of the same
+/// scene and its progress up to that checkpoint goes on from there; otherwise `dir` is replaced.
+pub fn run_scene_timed(
+    name: &str,
+    set: &[String],
+    dir: &Path,
+    resume: bool,
+) -> anyhow::Result<Timed> {
+    let (cpu0, t0) = (thread_cpu().unwrap_or(f64::NAN), std::time::Instant::now());
+    let text =
+        ldpm::scene::builtin::get(name).with_context(|| format!("no built-in scene '{name}'"))?;
     let scene = Scene::parse_with(text, name, set)?;
     let setup = Setup::new(scene, name)?;
-    if dir.exists() {
-        std::fs::remove_dir_all(dir).with_context(|| format!("clearing {}", dir.display()))?;
-    }
-    struct Quiet;
-    impl Hooks for Quiet {}
-    let summary = ldpm::run::run(&setup, dir, &mut Quiet)?;
+    let progress = dir.join(PROGRESS);
+    let from = if resume {
+        resume_point(&setup, dir)
+    } else {
+        None
+    };
+    let (summary, resumed_from) = match from {
+        Some((ckpt, k, before, kept)) => {
+            // The setup above is the same as the first piece's, whose cost is in `before`.
+            std::fs::write(&progress, kept)
+                .with_context(|| format!("writing {}", progress.display()))?;
+            let file = std::fs::OpenOptions::new()
+                .append(true)
+                .open(&progress)
+                .with_context(|| format!("opening {}", progress.display()))?;
+            let mut hooks = Progress {
+                file,
+                cpu0: thread_cpu().unwrap_or(f64::NAN),
+                t0: std::time::Instant::now(),
+                before,
+            };
+            let s = ldpm::run::resume(&setup, dir, &ckpt, &mut hooks)?;
+            let (cpu, wall) = hooks.now();
+            (s, Some((k, cpu, wall)))
+        }
+        None => {
+            if dir.exists() {
+                std::fs::remove_dir_all(dir)
+                    .with_context(|| format!("clearing {}", dir.display()))?;
+            }
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+            let file = std::fs::File::create(&progress)
+                .with_context(|| format!("creating {}", progress.display()))?;
+            let mut hooks = Progress {
+                file,
+                cpu0,
+                t0,
+                before: (0.0, 0.0),
+            };
+            (ldpm::run::run(&setup, dir, &mut hooks)?, None)
+        }
+    };
     let (columns, rows) = ldpm::io::response::read_response(&dir.join("response.csv"))?;
-    Ok(Outcome {
+    let out = Outcome {
         summary,
         columns,
         rows,
         dir: dir.to_path_buf(),
+    };
+    Ok(match resumed_from {
+        Some((k, cpu, wall)) => Timed {
+            out,
+            cpu,
+            wall,
+            resumed_from: Some(k),
+        },
+        None => Timed {
+            cpu: thread_cpu().unwrap_or(f64::NAN) - cpu0,
+            wall: t0.elapsed().as_secs_f64(),
+            out,
+            resumed_from: None,
+        },
     })
 }
 
@@ -603,6 +742,81 @@ mod tests {
         let d = std::env::temp_dir().join(format!("ldpm-paper-{name}-{}", std::process::id()));
         std::fs::create_dir_all(&d).unwrap();
         d
+    }
+
+    /// A run cut off after a checkpoint goes on from it to the same curve, and its cost is the
+    /// cost up to the checkpoint plus the rest.
+    #[test]
+    fn a_cut_off_run_goes_on_from_its_checkpoint_to_the_same_curve() {
+        let dir = scratch("resume");
+        let base = |every: usize| {
+            vec![
+                "experiment.target=0.02".to_string(),
+                "output.vtu_every=0".into(),
+                "output.plot=false".into(),
+                format!("output.checkpoint_every={every}"),
+            ]
+        };
+        // A cadence that leaves increments after the last checkpoint, so that the resumed piece
+        // has work to do (the checkpoint is written every `every` increments, not at the end).
+        let mut done = None;
+        for every in [3, 4, 5, 7] {
+            let t =
+                run_scene_timed("three_point_bending_quick", &base(every), &dir, false).unwrap();
+            let n = t.out.summary.increments;
+            assert!(
+                n > 3,
+                "the quick beam to 0.02 mm takes more than 3 increments ({n})"
+            );
+            assert!(t.resumed_from.is_none() && t.cpu > 0.0 && t.wall > 0.0);
+            if n % every != 0 {
+                done = Some((every, n, t));
+                break;
+            }
+        }
+        let (every, n, whole) = done.expect("one of the cadences leaves a tail");
+        let lines = std::fs::read_to_string(dir.join(PROGRESS)).unwrap();
+        assert_eq!(
+            lines.lines().count(),
+            n,
+            "one progress line per converged increment"
+        );
+        let k = n / every * every;
+        let at_k: Vec<f64> = lines
+            .lines()
+            .nth(k - 1)
+            .unwrap()
+            .split('\t')
+            .map(|x| x.parse().unwrap())
+            .collect();
+        assert_eq!(at_k[0] as usize, k);
+        // The cut: the outputs after the checkpoint are as a killed run leaves them (it left a
+        // later progress line too, which the resumed run drops).
+        let resumed =
+            run_scene_timed("three_point_bending_quick", &base(every), &dir, true).unwrap();
+        assert_eq!(resumed.resumed_from, Some(k));
+        assert_eq!(resumed.out.summary.increments, n);
+        assert_eq!(resumed.out.summary.status, whole.out.summary.status);
+        // the checkpoint computes exactly what the uninterrupted run computes
+        assert_eq!(resumed.out.rows, whole.out.rows);
+        // the cost: the first piece's up to increment k, then this piece's (positive)
+        assert!(resumed.cpu > at_k[1] && resumed.wall > at_k[2]);
+        let again = std::fs::read_to_string(dir.join(PROGRESS)).unwrap();
+        let ks: Vec<usize> = again
+            .lines()
+            .map(|l| l.split('\t').next().unwrap().parse().unwrap())
+            .collect();
+        assert_eq!(
+            ks,
+            (1..=n).collect::<Vec<_>>(),
+            "progress: each increment once"
+        );
+        // Without `resume` the folder is replaced and the run made again from the start.
+        let fresh =
+            run_scene_timed("three_point_bending_quick", &base(every), &dir, false).unwrap();
+        assert!(fresh.resumed_from.is_none());
+        assert_eq!(fresh.out.rows, whole.out.rows);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -28,7 +28,6 @@ use ldpm::io::plot::{Panel, Series, write_plot};
 
 use crate::accuracy::figures::{self, Chart, Curve};
 use crate::accuracy::metrics;
-use crate::accuracy::thread_cpu;
 use crate::common::{self, Ctx, Job};
 
 /// Sizes of the part.
@@ -287,10 +286,14 @@ fn run_case(ctx: &Ctx, scene: &str, set: &[String], name: &str) -> anyhow::Resul
             cpu,
         });
     }
-    let t0 = thread_cpu().unwrap_or(f64::NAN);
-    let out = common::run_scene(scene, &set, &dir).with_context(|| format!("run {name}"))?;
-    let cpu = thread_cpu().unwrap_or(f64::NAN) - t0;
-    let brief = Brief::of(&out.summary);
+    let run = common::run_scene_timed(scene, &set, &dir, ctx.resume)
+        .with_context(|| format!("run {name}"))?;
+    if let Some(k) = run.resumed_from {
+        println!("  {name}: went on from its checkpoint at increment {k}");
+    }
+    let (out, cpu) = (run.out, run.cpu);
+    let mut brief = Brief::of(&out.summary);
+    brief.wall = run.wall;
     // Written as soon as the run ends, so that a part cut off later keeps it (`--resume`).
     common::write_record(&dir, scene, &set, &brief.fields(cpu))?;
     println!(
