@@ -164,9 +164,10 @@ pub fn write_record(
 ) -> anyhow::Result<()> {
     let clean = |v: &str| v.replace(['\t', '\n', '\r'], " ");
     let mut s = format!(
-        "scene\t{scene}\nset\t{}\nmachine\t{}\n",
+        "scene\t{scene}\nset\t{}\nmachine\t{}\nlibrary\t{}\n",
         clean(&set.join(" ")),
-        clean(&machine())
+        clean(&machine()),
+        clean(&library_commit())
     );
     for (k, v) in fields {
         s.push_str(&format!("{k}\t{}\n", clean(v)));
@@ -202,7 +203,48 @@ pub fn read_record(
                 .map_or("an unrecorded machine", String::as_str)
         );
     }
+    if map.get("library") != Some(&library_commit()) {
+        println!(
+            "  note: {} was made by the library at {} (this build: {})",
+            dir.display(),
+            map.get("library")
+                .map_or("an unrecorded commit", String::as_str),
+            library_commit()
+        );
+    }
     Some(map)
+}
+
+/// The last commit that changed the library (`src/`, `Cargo.toml`, `Cargo.lock`), with `+dirty`
+/// when those files differ from it, or `unknown` without git: recorded with each run, so that a
+/// record kept by `--resume` across a change of the solver is said so. (The `paper` harness's own
+/// files are left out: they do not change what a run computes.)
+pub fn library_commit() -> String {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let git = |args: &[&str]| -> Option<String> {
+        let o = std::process::Command::new("git")
+            .arg("-C")
+            .arg(root)
+            .args(args)
+            .output()
+            .ok()?;
+        o.status
+            .success()
+            .then(|| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    let paths = ["src", "Cargo.toml", "Cargo.lock"];
+    let Some(commit) = git(&[&["log", "-1", "--format=%h", "--"][..], &paths[..]].concat())
+        .filter(|c| !c.is_empty())
+    else {
+        return "unknown".into();
+    };
+    let dirty = git(&[&["status", "--porcelain", "--"][..], &paths[..]].concat())
+        .is_some_and(|s| !s.is_empty());
+    if dirty {
+        format!("{commit}+dirty")
+    } else {
+        commit
+    }
 }
 
 /// A record's field `key` parsed as `T` (`None` when absent or malformed).
@@ -834,6 +876,10 @@ mod tests {
         write_record(&dir, "three_point_bending_quick", &set, &fields).unwrap();
         let m = read_record(&dir, "three_point_bending_quick", &set).expect("same inputs");
         assert_eq!(m["status"], "stopped");
+        // what made it: the machine, and the library's commit (`unknown` without git)
+        assert_eq!(m["machine"], machine());
+        assert_eq!(m["library"], library_commit());
+        assert!(!m["library"].is_empty());
         // tabs and line breaks in a value become spaces: one field per line
         assert_eq!(
             m["reason"],
