@@ -145,7 +145,7 @@ struct Measured {
     unknowns: usize,
 }
 
-fn measure(out: &Outcome, cpu: f64, c_star: f64) -> anyhow::Result<Measured> {
+fn measure(out: &Outcome, cpu: f64, wall: f64, c_star: f64) -> anyhow::Result<Measured> {
     let s = &out.summary;
     let load = out.column("load")?;
     let control = out.column("control")?;
@@ -154,7 +154,7 @@ fn measure(out: &Outcome, cpu: f64, c_star: f64) -> anyhow::Result<Measured> {
         status: s.status.name().to_string(),
         reason: s.reason.clone().unwrap_or_default(),
         cpu,
-        wall: s.wall_seconds.total,
+        wall,
         peak: peak(&load).unwrap_or(f64::NAN),
         dissipated: value_at(&control, &diss, c_star).unwrap_or(f64::NAN),
         increments: s.increments,
@@ -220,8 +220,7 @@ fn run_one(
     if let Some(k) = run.resumed_from {
         println!("  {name}: went on from its checkpoint at increment {k}");
     }
-    let mut m = measure(&run.out, run.cpu, c_star)?;
-    m.wall = run.wall;
+    let m = measure(&run.out, run.cpu, run.wall, c_star)?;
     // Written as soon as the run ends, so that a study cut off later keeps it (`--resume`).
     common::write_record(&dir, scene, set, &m.fields())?;
     println!(

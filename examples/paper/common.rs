@@ -155,6 +155,11 @@ pub fn run_parallel<R: Send>(
 /// `--resume` reads it back instead of making the run again.
 pub const RECORD: &str = "measured.tsv";
 
+/// A record's value on one line: tabs and line breaks become spaces.
+fn one_line(v: &str) -> String {
+    v.replace(['\t', '\n', '\r'], " ")
+}
+
 /// Writes the record of a run made with `scene` and `set` into `dir`.
 pub fn write_record(
     dir: &Path,
@@ -162,15 +167,14 @@ pub fn write_record(
     set: &[String],
     fields: &[(&str, String)],
 ) -> anyhow::Result<()> {
-    let clean = |v: &str| v.replace(['\t', '\n', '\r'], " ");
     let mut s = format!(
         "scene\t{scene}\nset\t{}\nmachine\t{}\nlibrary\t{}\n",
-        clean(&set.join(" ")),
-        clean(&machine()),
-        clean(&library_commit())
+        one_line(&set.join(" ")),
+        one_line(&machine()),
+        one_line(&library_commit())
     );
     for (k, v) in fields {
-        s.push_str(&format!("{k}\t{}\n", clean(v)));
+        s.push_str(&format!("{k}\t{}\n", one_line(v)));
     }
     let path = dir.join(RECORD);
     std::fs::write(&path, s).with_context(|| format!("writing {}", path.display()))
@@ -191,7 +195,7 @@ pub fn read_record(
         .map(|(k, v)| (k.to_string(), v.to_string()))
         .collect();
     let same = map.get("scene").map(String::as_str) == Some(scene)
-        && map.get("set") == Some(&set.join(" ").replace(['\t', '\n', '\r'], " "));
+        && map.get("set") == Some(&one_line(&set.join(" ")));
     if !same {
         return None;
     }
@@ -203,13 +207,13 @@ pub fn read_record(
                 .map_or("an unrecorded machine", String::as_str)
         );
     }
-    if map.get("library") != Some(&library_commit()) {
+    let library = library_commit();
+    if map.get("library") != Some(&library) {
         println!(
-            "  note: {} was made by the library at {} (this build: {})",
+            "  note: {} was made by the library at {} (this build: {library})",
             dir.display(),
             map.get("library")
                 .map_or("an unrecorded commit", String::as_str),
-            library_commit()
         );
     }
     Some(map)
@@ -272,7 +276,7 @@ pub fn thread_cpu() -> Option<f64> {
 pub const PROGRESS: &str = "progress.tsv";
 
 /// A measured run: its outcome, its cost (this thread's CPU seconds and wall seconds, from the
-/// scene's parsing to the end, summed over the pieces of a resumed run) and, for a resumed run,
+/// scene's parsing to the run's end, summed over the pieces of a resumed run) and, for a resumed run,
 /// the increment it went on from.
 pub struct Timed {
     pub out: Outcome,
@@ -361,7 +365,7 @@ pub fn run_scene_timed(
     } else {
         None
     };
-    let (summary, resumed_from) = match from {
+    let (summary, (cpu, wall), resumed_from) = match from {
         Some((ckpt, k, before, kept)) => {
             // The setup above is the same as the first piece's, whose cost is in `before`.
             std::fs::write(&progress, kept)
@@ -377,8 +381,7 @@ pub fn run_scene_timed(
                 before,
             };
             let s = ldpm::run::resume(&setup, dir, &ckpt, &mut hooks)?;
-            let (cpu, wall) = hooks.now();
-            (s, Some((k, cpu, wall)))
+            (s, hooks.now(), Some(k))
         }
         None => {
             if dir.exists() {
@@ -394,29 +397,21 @@ pub fn run_scene_timed(
                 t0,
                 before: (0.0, 0.0),
             };
-            (ldpm::run::run(&setup, dir, &mut hooks)?, None)
+            let s = ldpm::run::run(&setup, dir, &mut hooks)?;
+            (s, hooks.now(), None)
         }
     };
     let (columns, rows) = ldpm::io::response::read_response(&dir.join("response.csv"))?;
-    let out = Outcome {
-        summary,
-        columns,
-        rows,
-        dir: dir.to_path_buf(),
-    };
-    Ok(match resumed_from {
-        Some((k, cpu, wall)) => Timed {
-            out,
-            cpu,
-            wall,
-            resumed_from: Some(k),
+    Ok(Timed {
+        out: Outcome {
+            summary,
+            columns,
+            rows,
+            dir: dir.to_path_buf(),
         },
-        None => Timed {
-            cpu: thread_cpu().unwrap_or(f64::NAN) - cpu0,
-            wall: t0.elapsed().as_secs_f64(),
-            out,
-            resumed_from: None,
-        },
+        cpu,
+        wall,
+        resumed_from,
     })
 }
 
