@@ -18,7 +18,7 @@
 //! Each point is one run: its cost is the CPU time of the thread that runs it (Linux
 //! `/proc/thread-self/schedstat`; every run is serial, `threads = 1`), since the wall time of a
 //! machine shared with other jobs measures the other jobs too; the wall time is written next to it.
-//! With `--jobs N` that many runs go at once, each on its own thread (the slowest first).
+//! With `--jobs N` that many runs go at once, each on its own thread (the slowest first, `job`).
 //! Its errors (`metrics`): $|P_{max}-P^{ref}_{max}|/P^{ref}_{max}$ and $|D(c^*)-D^{ref}(c^*)|/D^{ref}(c^*)$
 //! with $D$ the dissipated energy at the control $c^*$ = the target load-point deflection. The
 //! front of the explicit family is compared (`metrics::crossings`) with the front of all static
@@ -230,18 +230,25 @@ fn run_one(
     Ok(m)
 }
 
-/// A run of the part; the slowest (the FD and plain forward-AD Jacobians, whose cost grows with
-/// the number of unknowns per Jacobian, and the fine-mesh reference) start first under `--jobs`.
+/// A run of the part. The slowest start first under `--jobs`, slowest first (longest processing
+/// time first: otherwise the longest run may start only when another long one ends, and the study
+/// takes their sum): the plain forward-AD Jacobian (one dual pass per 16 unknowns per Jacobian;
+/// about 26 s per iteration on the full study mesh), the FD Jacobian (one residual per column
+/// group; about 16 s), then the fine-mesh reference.
 fn job(name: String, scene: &'static str, set: Vec<String>) -> Job {
-    let first = name == "ref-fine"
-        || set
-            .iter()
-            .any(|s| s == "solver.jacobian=fd" || s == "solver.jacobian=ad");
+    let jacobian = |j: &str| set.iter().any(|s| *s == format!("solver.jacobian={j}"));
+    let priority = if jacobian("ad") {
+        3
+    } else if jacobian("fd") {
+        2
+    } else {
+        u32::from(name == "ref-fine")
+    };
     Job {
         name,
         scene,
         set,
-        first,
+        priority,
     }
 }
 

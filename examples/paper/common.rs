@@ -100,13 +100,14 @@ pub struct Job {
     pub name: String,
     pub scene: &'static str,
     pub set: Vec<String>,
-    /// One of the part's slowest runs: started before the others under `--jobs`, so that the
-    /// rest fill the remaining threads around it.
-    pub first: bool,
+    /// How soon it starts under `--jobs`: higher first (ties in the order of the list). A part
+    /// gives its slowest runs the highest values, slowest highest, so that the longest run is
+    /// not left to start last and the rest fill the other threads around it (longest first).
+    pub priority: u32,
 }
 
 /// Runs `run` on every job, `at_once` of them at a time, each on a worker thread of its own (the
-/// main thread's 8 MB stack), the jobs marked `first` started first; returns the results in the
+/// main thread's 8 MB stack), in the order of their `priority`; returns the results in the
 /// order of `jobs`. A run whose cost is the CPU time of its thread (`thread_cpu`) is
 /// measured on the thread that runs it, so concurrent runs do not add to each other's cost (apart
 /// from sharing caches and the memory bus).
@@ -117,8 +118,9 @@ pub fn run_parallel<R: Send>(
 ) -> anyhow::Result<Vec<R>> {
     use std::sync::Mutex;
     use std::sync::atomic::{AtomicUsize, Ordering};
-    let mut order: Vec<usize> = (0..jobs.len()).filter(|&j| jobs[j].first).collect();
-    order.extend((0..jobs.len()).filter(|&j| !jobs[j].first));
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    // Stable: equal priorities keep the order of the list.
+    order.sort_by_key(|&j| std::cmp::Reverse(jobs[j].priority));
     let next = AtomicUsize::new(0);
     let done: Vec<Mutex<Option<anyhow::Result<R>>>> =
         jobs.iter().map(|_| Mutex::new(None)).collect();

@@ -382,7 +382,7 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
             name: format!("uc-{label}"),
             scene,
             set: set.clone(),
-            first: *label == "cylinder",
+            priority: u32::from(*label == "cylinder"),
         });
     }
     for r_ in &plan.ratios {
@@ -390,7 +390,7 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
             name: format!("biaxial_{}_{}", r_[0], r_[1]),
             scene: plan.biaxial_scene,
             set: biaxial_set(&plan, r_),
-            first: false,
+            priority: 0,
         });
     }
     for &d in &plan.diameters {
@@ -402,7 +402,7 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
             name: format!("splitting_D{d}"),
             scene: plan.splitting_scene,
             set,
-            first: plan.diameters.last() == Some(&d),
+            priority: u32::from(plan.diameters.last() == Some(&d)),
         });
     }
     for &d in &plan.depths {
@@ -416,10 +416,10 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
             name: format!("bending_D{d}"),
             scene: plan.bending_scene,
             set,
-            first: plan.depths.last() == Some(&d),
+            priority: u32::from(plan.depths.last() == Some(&d)),
         });
     }
-    // the largest specimen of each family is marked `first`
+    // the largest specimen of each family has priority 1: it starts before the others
     let mut done =
         common::run_parallel(&jobs, ctx.jobs, |j| run_case(ctx, j.scene, &j.set, &j.name))?
             .into_iter();
