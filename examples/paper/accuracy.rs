@@ -209,9 +209,12 @@ fn run_one(
     c_star: f64,
 ) -> anyhow::Result<Measured> {
     let dir = ctx.work.join("accuracy").join(name);
+    let archive = ctx.archive_dir("accuracy", name);
     if ctx.resume {
+        common::restore(&archive, &dir, &[common::RECORD])?;
         if let Some(m) = Measured::from_record(&dir, scene, set) {
             println!("  {name}: kept from {} ({})", dir.display(), m.status);
+            common::archive(&dir, &archive, &[common::RECORD])?;
             return Ok(m);
         }
     }
@@ -223,6 +226,7 @@ fn run_one(
     let m = measure(&run.out, run.cpu, run.wall, c_star)?;
     // Written as soon as the run ends, so that a study cut off later keeps it (`--resume`).
     common::write_record(&dir, scene, set, &m.fields())?;
+    common::archive(&dir, &archive, &[common::RECORD])?;
     println!(
         "  {name}: {} peak {:.2} N, D({c_star}) {:.3} N·mm, {:.2} s CPU, {:.2} s wall",
         m.status, m.peak, m.dissipated, m.cpu, m.wall

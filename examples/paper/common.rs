@@ -28,8 +28,9 @@ pub struct Ctx {
     /// each other's cost, apart from sharing the caches and the memory bus.
     pub jobs: usize,
     /// `--resume`: the accuracy and validation parts keep the runs of an earlier, cut-off study
-    /// whose record (`RECORD` in the run's work folder) was made with the same scene and
-    /// overrides, and make only the others. Each kept run's times are those it was measured with.
+    /// whose record (`RECORD` in the run's work folder, or its copy under the part's results,
+    /// [`Ctx::archive_dir`]) was made with the same scene and overrides, and make only the others.
+    /// Each kept run's times are those it was measured with.
     pub resume: bool,
 }
 
@@ -73,6 +74,50 @@ impl Ctx {
         std::fs::create_dir_all(&d).with_context(|| format!("creating {}", d.display()))?;
         Ok(d)
     }
+
+    /// Where the record of run `name` of `part` is kept with the part's results
+    /// (`<results>/<part>/runs/<name>/`, committed with them): the work folder under `target/` is
+    /// scratch that a new machine or a clean clone does not have, so a study made in pieces over
+    /// several sittings goes on from these copies ([`archive`], [`restore`]). They are also the
+    /// raw figures behind each row of the part's tables.
+    pub fn archive_dir(&self, part: &str, name: &str) -> PathBuf {
+        self.results.join(part).join("runs").join(name)
+    }
+}
+
+/// Copies `files` of a finished run from its work folder `work` to its archive folder (created);
+/// a file the run did not write is skipped.
+pub fn archive(work: &Path, archive: &Path, files: &[&str]) -> anyhow::Result<()> {
+    std::fs::create_dir_all(archive).with_context(|| format!("creating {}", archive.display()))?;
+    for f in files {
+        let from = work.join(f);
+        if from.is_file() {
+            let to = archive.join(f);
+            std::fs::copy(&from, &to)
+                .with_context(|| format!("copying {} to {}", from.display(), to.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// Before a run is looked up under `--resume`: when its work folder `work` holds no record and
+/// its archive does, copies the archived `files` into `work` (created), so that the run is read
+/// back as if it had been made on this machine. A work folder with a record of its own is left
+/// as it is (its record is the newer, or the same).
+pub fn restore(archive: &Path, work: &Path, files: &[&str]) -> anyhow::Result<()> {
+    if work.join(RECORD).is_file() || !archive.join(RECORD).is_file() {
+        return Ok(());
+    }
+    std::fs::create_dir_all(work).with_context(|| format!("creating {}", work.display()))?;
+    for f in files {
+        let from = archive.join(f);
+        if from.is_file() {
+            let to = work.join(f);
+            std::fs::copy(&from, &to)
+                .with_context(|| format!("copying {} to {}", from.display(), to.display()))?;
+        }
+    }
+    Ok(())
 }
 
 /// A finished run: its summary and its `response.csv`.
@@ -856,6 +901,53 @@ mod tests {
         assert!(fresh.resumed_from.is_none());
         assert_eq!(fresh.out.rows, whole.out.rows);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_archived_record_is_restored_into_a_clean_work_folder_and_never_over_a_newer_one() {
+        let root = scratch("archive");
+        let (work, kept) = (root.join("work"), root.join("results/runs/r"));
+        std::fs::create_dir_all(&work).unwrap();
+        let set = vec!["particles.d0=6".to_string()];
+        write_record(
+            &work,
+            "three_point_bending_quick",
+            &set,
+            &[("cpu", "1e0".into())],
+        )
+        .unwrap();
+        std::fs::write(work.join("response.csv"), "control,load\n0,0\n").unwrap();
+        archive(&work, &kept, &[RECORD, "response.csv", "not-written.csv"]).unwrap();
+        assert!(kept.join(RECORD).is_file() && kept.join("response.csv").is_file());
+        assert!(!kept.join("not-written.csv").exists());
+
+        // a new machine: no work folder at all
+        std::fs::remove_dir_all(&work).unwrap();
+        restore(&kept, &work, &[RECORD, "response.csv"]).unwrap();
+        let m = read_record(&work, "three_point_bending_quick", &set).expect("restored");
+        assert_eq!(field::<f64>(&m, "cpu"), Some(1.0));
+        assert_eq!(
+            std::fs::read_to_string(work.join("response.csv")).unwrap(),
+            "control,load\n0,0\n"
+        );
+
+        // a work folder with a record of its own keeps it
+        write_record(
+            &work,
+            "three_point_bending_quick",
+            &set,
+            &[("cpu", "2e0".into())],
+        )
+        .unwrap();
+        restore(&kept, &work, &[RECORD]).unwrap();
+        let m = read_record(&work, "three_point_bending_quick", &set).unwrap();
+        assert_eq!(field::<f64>(&m, "cpu"), Some(2.0));
+
+        // nothing archived: nothing restored
+        let empty = root.join("work2");
+        restore(&root.join("results/runs/none"), &empty, &[RECORD]).unwrap();
+        assert!(!empty.exists());
+        std::fs::remove_dir_all(&root).unwrap();
     }
 
     #[test]

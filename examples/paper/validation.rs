@@ -225,8 +225,8 @@ struct Run {
     brief: Brief,
     columns: Vec<String>,
     rows: Vec<Vec<f64>>,
-    /// The run's folder (its VTU pieces give the crack picture).
-    dir: std::path::PathBuf,
+    /// The run's crack picture (file in the part's results, counts), drawn when the run ended.
+    picture: Option<(String, crack::CrackStats)>,
     cpu: f64,
 }
 
@@ -253,6 +253,17 @@ impl Run {
     }
 }
 
+/// The four load ratios whose stress–strain curve and crack picture the talk shows, by name.
+fn biaxial_curve_label(r_: &[f64; 2]) -> Option<&'static str> {
+    match r_ {
+        [-1.0, 0.0] => Some("uniaxial compression"),
+        [1.0, 0.0] => Some("uniaxial tension"),
+        [1.0, 1.0] => Some("biaxial tension"),
+        [-1.0, -1.0] => Some("biaxial compression"),
+        _ => None,
+    }
+}
+
 /// The overrides of the biaxial run at load ratio `r_` (σ1:σ2), with its target.
 fn biaxial_set(plan: &Plan, r_: &[f64; 2]) -> Vec<String> {
     let tension = r_[0].abs().max(r_[1].abs()) == r_[0].max(r_[1]);
@@ -267,35 +278,87 @@ fn biaxial_set(plan: &Plan, r_: &[f64; 2]) -> Vec<String> {
     set
 }
 
-fn run_case(ctx: &Ctx, scene: &str, set: &[String], name: &str) -> anyhow::Result<Run> {
+/// The files of a run kept with the part's results ([`Ctx::archive_dir`]): its record and its
+/// response (the tables and curves read both; the crack picture is drawn when the run ends, so
+/// the run's VTU pieces are not needed again).
+const ARCHIVED: [&str; 2] = [common::RECORD, "response.csv"];
+
+/// The record fields of a crack picture (file name and counts).
+fn picture_fields(p: &Option<(String, crack::CrackStats)>) -> Vec<(&'static str, String)> {
+    match p {
+        Some((file, st)) => vec![
+            ("picture", file.clone()),
+            ("picture_facets", st.facets.to_string()),
+            ("picture_cracked", st.cracked.to_string()),
+            ("picture_max_opening", format!("{:e}", st.max_opening)),
+        ],
+        None => vec![("picture", String::new())],
+    }
+}
+
+/// The crack picture named in a record, if its file is in the part's results `out`.
+fn picture_of_record(
+    map: &std::collections::HashMap<String, String>,
+    out: &Path,
+) -> Option<(String, crack::CrackStats)> {
+    let file = map.get("picture").filter(|f| !f.is_empty())?;
+    out.join(file).is_file().then_some(())?;
+    Some((
+        file.clone(),
+        crack::CrackStats {
+            facets: common::field(map, "picture_facets")?,
+            cracked: common::field(map, "picture_cracked")?,
+            max_opening: common::field(map, "picture_max_opening")?,
+        },
+    ))
+}
+
+/// Runs (or under `--resume` keeps) one run of the part; draws its crack picture `spec` into the
+/// part's results `out` as soon as it ends.
+fn run_case(ctx: &Ctx, job: &Job, spec: Option<&PictureSpec>, out: &Path) -> anyhow::Result<Run> {
+    let (scene, name) = (job.scene, job.name.as_str());
     let dir = ctx.work.join("validation").join(name);
-    let mut set = set.to_vec();
+    let archive = ctx.archive_dir("validation", name);
+    let mut set = job.set.clone();
     // Only the last state's VTU piece is needed (the crack picture); it is always written.
     set.push("output.vtu_every=100000".into());
-    if ctx.resume
-        && let Some((brief, cpu)) = Brief::from_record(&dir, scene, &set)
-    {
-        let (columns, rows) = ldpm::io::response::read_response(&dir.join("response.csv"))?;
-        println!("  {name}: kept from {} ({})", dir.display(), brief.status);
-        return Ok(Run {
-            name: name.into(),
-            brief,
-            columns,
-            rows,
-            dir,
-            cpu,
-        });
+    if ctx.resume {
+        common::restore(&archive, &dir, &ARCHIVED)?;
+        if let Some((brief, cpu)) = Brief::from_record(&dir, scene, &set) {
+            let (columns, rows) = ldpm::io::response::read_response(&dir.join("response.csv"))?;
+            println!("  {name}: kept from {} ({})", dir.display(), brief.status);
+            let map = common::read_record(&dir, scene, &set).unwrap_or_default();
+            // A record from before pictures were drawn at the run's end, or whose picture file
+            // is not in `out`: drawn again from the run's last facet piece if it is still here.
+            let picture = match picture_of_record(&map, out) {
+                Some(p) => Some(p),
+                None => spec.and_then(|sp| picture(name, &dir, out, sp)),
+            };
+            common::archive(&dir, &archive, &ARCHIVED)?;
+            return Ok(Run {
+                name: name.into(),
+                brief,
+                columns,
+                rows,
+                picture,
+                cpu,
+            });
+        }
     }
     let run = common::run_scene_timed(scene, &set, &dir, ctx.resume)
         .with_context(|| format!("run {name}"))?;
     if let Some(k) = run.resumed_from {
         println!("  {name}: went on from its checkpoint at increment {k}");
     }
-    let (out, cpu) = (run.out, run.cpu);
-    let mut brief = Brief::of(&out.summary);
+    let (out_run, cpu) = (run.out, run.cpu);
+    let mut brief = Brief::of(&out_run.summary);
     brief.wall = run.wall;
+    let picture = spec.and_then(|sp| picture(name, &dir, out, sp));
     // Written as soon as the run ends, so that a part cut off later keeps it (`--resume`).
-    common::write_record(&dir, scene, &set, &brief.fields(cpu))?;
+    let mut fields = brief.fields(cpu);
+    fields.extend(picture_fields(&picture));
+    common::write_record(&dir, scene, &set, &fields)?;
+    common::archive(&dir, &archive, &ARCHIVED)?;
     println!(
         "  {name}: {} after {} increments, peak {:.4e} N at {:.4e}, final control {:.4e}, \
          {:.1} s CPU{}",
@@ -314,9 +377,9 @@ fn run_case(ctx: &Ctx, scene: &str, set: &[String], name: &str) -> anyhow::Resul
     Ok(Run {
         name: name.into(),
         brief,
-        columns: out.columns,
-        rows: out.rows,
-        dir,
+        columns: out_run.columns,
+        rows: out_run.rows,
+        picture,
         cpu,
     })
 }
@@ -329,35 +392,46 @@ fn f4(x: f64) -> String {
     }
 }
 
-/// A crack picture of a run's last state; `None` (with the reason printed) when it has none.
-fn picture(
-    r: &Run,
-    dir: &Path,
-    file: &str,
-    title: &str,
+/// Which crack picture a run gets: its file in the part's results, title and projection.
+struct PictureSpec {
+    file: String,
+    title: String,
     axes: (usize, usize),
-    names: (&str, &str),
-    threshold: f64,
+    names: (&'static str, &'static str),
+}
+
+/// Opening threshold of the crack pictures, mm: one fixed value for every picture (1 µm, a
+/// choice, not derived from the laws), so that pictures compare; `cracks.md` gives each state's
+/// largest opening next to it.
+const W0: f64 = 1e-3;
+
+/// Draws the crack picture `spec` of run `name` from the last facet piece in its work folder
+/// `dir` into `out`; `None` (with the reason printed) when it has none.
+fn picture(
+    name: &str,
+    dir: &Path,
+    out: &Path,
+    spec: &PictureSpec,
 ) -> Option<(String, crack::CrackStats)> {
     let go = || -> anyhow::Result<crack::CrackStats> {
-        let vtu = crack::last_facet_piece(&r.dir)?;
+        let vtu = crack::last_facet_piece(dir)?;
         crack::render(
             &vtu,
-            &dir.join(file),
+            &out.join(&spec.file),
             &crack::CrackPicture {
-                title,
-                axes,
-                axis_names: names,
-                threshold,
+                title: &spec.title,
+                axes: spec.axes,
+                axis_names: spec.names,
+                threshold: W0,
             },
             900,
             640,
         )
     };
     match go() {
-        Ok(st) => Some((file.to_string(), st)),
+        Ok(st) => Some((spec.file.clone(), st)),
         Err(e) => {
-            println!("  no crack picture for {}: {e:#}", r.name);
+            println!("  no crack picture for {name}: {e:#}");
             None
         }
     }
@@ -369,25 +443,45 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
     let mut runs: Vec<Run> = Vec::new();
     let mut facts: Vec<Vec<String>> = Vec::new();
     let mut pictures: Vec<(String, String, crack::CrackStats)> = Vec::new();
-    // Opening threshold of the crack pictures, mm: one fixed value for every picture (1 µm, a
-    // choice, not derived from the laws), so that pictures compare; `cracks.md` gives each state's
-    // largest opening next to it.
-    let w0 = 1e-3;
-
-    // Every run of the part, in the order the sections below read them; `--jobs N` runs N at once,
-    // the largest specimen of each family first.
+    // Every run of the part, in the order the sections below read them, with the crack picture
+    // it gets; `--jobs N` runs N at once, the largest specimen of each family first.
     let mut jobs: Vec<Job> = Vec::new();
+    let mut specs: std::collections::HashMap<String, PictureSpec> = Default::default();
     for (label, scene, set) in &plan.uc {
+        let name = format!("uc-{label}");
+        specs.insert(
+            name.clone(),
+            PictureSpec {
+                file: format!("crack_uc_{label}.png"),
+                title: format!(
+                    "unconfined compression, {label}: opening at the last converged state"
+                ),
+                axes: (0, 2),
+                names: ("x", "z"),
+            },
+        );
         jobs.push(Job {
-            name: format!("uc-{label}"),
+            name,
             scene,
             set: set.clone(),
             priority: u32::from(*label == "cylinder"),
         });
     }
     for r_ in &plan.ratios {
+        let name = format!("biaxial_{}_{}", r_[0], r_[1]);
+        if let Some(label) = biaxial_curve_label(r_) {
+            specs.insert(
+                name.clone(),
+                PictureSpec {
+                    file: format!("crack_biaxial_{}.png", label.replace(' ', "_")),
+                    title: format!("biaxial plate, {label}: opening at the last converged state"),
+                    axes: (0, 1),
+                    names: ("x", "y"),
+                },
+            );
+        }
         jobs.push(Job {
-            name: format!("biaxial_{}_{}", r_[0], r_[1]),
+            name,
             scene: plan.biaxial_scene,
             set: biaxial_set(&plan, r_),
             priority: 0,
@@ -398,8 +492,22 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
         set.push(format!("specimen.diameter={d}"));
         set.push(format!("specimen.bearing_strip_width={}", 0.1 * d));
         set.push(format!("experiment.target={}", 0.002 * d));
+        let name = format!("splitting_D{d}");
+        if d == plan.diameters[plan.diameters.len() / 2] {
+            specs.insert(
+                name.clone(),
+                PictureSpec {
+                    file: format!("crack_splitting_D{d}.png"),
+                    title: format!(
+                        "splitting disc D = {d} mm: opening at the last converged state"
+                    ),
+                    axes: (0, 1),
+                    names: ("x", "y"),
+                },
+            );
+        }
         jobs.push(Job {
-            name: format!("splitting_D{d}"),
+            name,
             scene: plan.splitting_scene,
             set,
             priority: u32::from(plan.diameters.last() == Some(&d)),
@@ -412,17 +520,27 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
             "experiment.target={}",
             plan.bending_target_per_depth * d
         ));
+        let name = format!("bending_D{d}");
+        specs.insert(
+            name.clone(),
+            PictureSpec {
+                file: format!("crack_bending_D{d}.png"),
+                title: format!("notched beam D = {d} mm: opening at the last converged state"),
+                axes: (0, 2),
+                names: ("x", "z"),
+            },
+        );
         jobs.push(Job {
-            name: format!("bending_D{d}"),
+            name,
             scene: plan.bending_scene,
             set,
             priority: u32::from(plan.depths.last() == Some(&d)),
         });
     }
-    // the largest specimen of each family has priority 1: it starts before the others
-    let mut done =
-        common::run_parallel(&jobs, ctx.jobs, |j| run_case(ctx, j.scene, &j.set, &j.name))?
-            .into_iter();
+    let mut done = common::run_parallel(&jobs, ctx.jobs, |j| {
+        run_case(ctx, j, specs.get(&j.name), &dir)
+    })?
+    .into_iter();
     let mut next = || done.next().context("a run of the plan is missing");
 
     // 1. Unconfined compression.
@@ -469,15 +587,7 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
             "—".into(),
             r.status().into(),
         ]);
-        if let Some((f, st)) = picture(
-            &r,
-            &dir,
-            &format!("crack_uc_{label}.png"),
-            &format!("unconfined compression, {label}: opening at the last converged state"),
-            (0, 2),
-            ("x", "z"),
-            w0,
-        ) {
+        if let Some((f, st)) = r.picture.clone() {
             pictures.push((r.name.clone(), f, st));
         }
         runs.push(r);
@@ -505,27 +615,13 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
         let s2: Vec<f64> = lambda.iter().map(|l| l * r_[1] / rmax).collect();
         let p = metrics::envelope_point(&s1, &s2);
         env.push((*r_, p, r.past_peak(), r.status().to_string()));
-        if matches!(r_, [-1.0, 0.0] | [1.0, 0.0] | [1.0, 1.0] | [-1.0, -1.0]) {
-            let label = match r_ {
-                [-1.0, 0.0] => "uniaxial compression",
-                [1.0, 0.0] => "uniaxial tension",
-                [1.0, 1.0] => "biaxial tension",
-                _ => "biaxial compression",
-            };
+        if let Some(label) = biaxial_curve_label(r_) {
             bi_curves.push((
                 label.to_string(),
                 r.col("nominal_strain"),
                 r.col("nominal_stress"),
             ));
-            if let Some((f, st)) = picture(
-                &r,
-                &dir,
-                &format!("crack_biaxial_{}.png", label.replace(' ', "_")),
-                &format!("biaxial plate, {label}: opening at the last converged state"),
-                (0, 1),
-                ("x", "y"),
-                w0,
-            ) {
+            if let Some((f, st)) = r.picture.clone() {
                 pictures.push((r.name.clone(), f, st));
             }
         }
@@ -683,17 +779,7 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
             r.brief.increments.to_string(),
             format!("{:.1}", r.cpu),
         ]);
-        if d == plan.diameters[plan.diameters.len() / 2]
-            && let Some((f, st)) = picture(
-                &r,
-                &dir,
-                &format!("crack_splitting_D{d}.png"),
-                &format!("splitting disc D = {d} mm: opening at the last converged state"),
-                (0, 1),
-                ("x", "y"),
-                w0,
-            )
-        {
+        if let Some((f, st)) = r.picture.clone() {
             pictures.push((r.name.clone(), f, st));
         }
         runs.push(r);
@@ -771,15 +857,7 @@ pub fn run_part(ctx: &Ctx) -> anyhow::Result<()> {
             format!("{:.1}", r.cpu),
         ]);
         cmod_curves.push((format!("D = {d} mm"), r.col("cmod"), r.col("load")));
-        if let Some((f, st)) = picture(
-            &r,
-            &dir,
-            &format!("crack_bending_D{d}.png"),
-            &format!("notched beam D = {d} mm: opening at the last converged state"),
-            (0, 2),
-            ("x", "z"),
-            w0,
-        ) {
+        if let Some((f, st)) = r.picture.clone() {
             pictures.push((r.name.clone(), f, st));
         }
         if d == plan.depths[0] {
@@ -1044,5 +1122,37 @@ mod tests {
             ]
         );
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_picture_is_taken_from_its_record_only_while_its_file_is_there() {
+        let out = std::env::temp_dir().join(format!("ldpm-paper-pic-{}", std::process::id()));
+        std::fs::create_dir_all(&out).unwrap();
+        let st = crack::CrackStats {
+            facets: 120_000,
+            cracked: 431,
+            max_opening: 2.5e-2,
+        };
+        let p = Some(("crack_bending_D50.png".to_string(), st));
+        let map: std::collections::HashMap<String, String> = picture_fields(&p)
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v))
+            .collect();
+        // the file is not in the results yet: drawn again (from the run's VTU) or left out
+        assert!(picture_of_record(&map, &out).is_none());
+        std::fs::write(out.join("crack_bending_D50.png"), b"png").unwrap();
+        let (f, r) = picture_of_record(&map, &out).expect("file and counts");
+        assert_eq!(f, "crack_bending_D50.png");
+        assert_eq!(
+            (r.facets, r.cracked, r.max_opening),
+            (st.facets, st.cracked, st.max_opening)
+        );
+        // a run without a picture
+        let none: std::collections::HashMap<String, String> = picture_fields(&None)
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v))
+            .collect();
+        assert!(picture_of_record(&none, &out).is_none());
+        std::fs::remove_dir_all(&out).unwrap();
     }
 }
