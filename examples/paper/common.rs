@@ -85,19 +85,23 @@ impl Ctx {
     }
 }
 
-/// Copies `files` of a finished run from its work folder `work` to its archive folder (created);
-/// a file the run did not write is skipped.
-pub fn archive(work: &Path, archive: &Path, files: &[&str]) -> anyhow::Result<()> {
-    std::fs::create_dir_all(archive).with_context(|| format!("creating {}", archive.display()))?;
+/// Copies those of `files` that exist in `from` into `to` (created).
+fn copy_files(from: &Path, to: &Path, files: &[&str]) -> anyhow::Result<()> {
+    std::fs::create_dir_all(to).with_context(|| format!("creating {}", to.display()))?;
     for f in files {
-        let from = work.join(f);
-        if from.is_file() {
-            let to = archive.join(f);
-            std::fs::copy(&from, &to)
-                .with_context(|| format!("copying {} to {}", from.display(), to.display()))?;
+        let (a, b) = (from.join(f), to.join(f));
+        if a.is_file() {
+            std::fs::copy(&a, &b)
+                .with_context(|| format!("copying {} to {}", a.display(), b.display()))?;
         }
     }
     Ok(())
+}
+
+/// Copies `files` of a finished run from its work folder `work` to its archive folder (created);
+/// a file the run did not write is skipped.
+pub fn archive(work: &Path, archive: &Path, files: &[&str]) -> anyhow::Result<()> {
+    copy_files(work, archive, files)
 }
 
 /// Before a run is looked up under `--resume`: when its work folder `work` holds no record and
@@ -108,16 +112,7 @@ pub fn restore(archive: &Path, work: &Path, files: &[&str]) -> anyhow::Result<()
     if work.join(RECORD).is_file() || !archive.join(RECORD).is_file() {
         return Ok(());
     }
-    std::fs::create_dir_all(work).with_context(|| format!("creating {}", work.display()))?;
-    for f in files {
-        let from = archive.join(f);
-        if from.is_file() {
-            let to = work.join(f);
-            std::fs::copy(&from, &to)
-                .with_context(|| format!("copying {} to {}", from.display(), to.display()))?;
-        }
-    }
-    Ok(())
+    copy_files(archive, work, files)
 }
 
 /// A finished run: its summary and its `response.csv`.
