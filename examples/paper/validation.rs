@@ -197,8 +197,13 @@ impl Brief {
     }
 
     /// The brief and the CPU time of the record in `dir`, if it was made with these inputs.
+    #[cfg(test)]
     fn from_record(dir: &Path, scene: &str, set: &[String]) -> Option<(Self, f64)> {
-        let m = common::read_record(dir, scene, set)?;
+        Self::from_fields(&common::read_record(dir, scene, set)?)
+    }
+
+    /// The brief and the CPU time of a record's fields.
+    fn from_fields(m: &std::collections::HashMap<String, String>) -> Option<(Self, f64)> {
         let f = |k: &str| common::field::<f64>(&m, k);
         let n = |k: &str| common::field::<usize>(&m, k);
         Some((
@@ -324,10 +329,11 @@ fn run_case(ctx: &Ctx, job: &Job, spec: Option<&PictureSpec>, out: &Path) -> any
     set.push("output.vtu_every=100000".into());
     if ctx.resume {
         common::restore(&archive, &dir, &ARCHIVED)?;
-        if let Some((brief, cpu)) = Brief::from_record(&dir, scene, &set) {
+        if let Some(map) = common::read_record(&dir, scene, &set)
+            && let Some((brief, cpu)) = Brief::from_fields(&map)
+        {
             let (columns, rows) = ldpm::io::response::read_response(&dir.join("response.csv"))?;
             println!("  {name}: kept from {} ({})", dir.display(), brief.status);
-            let map = common::read_record(&dir, scene, &set).unwrap_or_default();
             // A record from before pictures were drawn at the run's end, or whose picture file
             // is not in `out`: drawn again from the run's last facet piece if it is still here.
             let picture = match picture_of_record(&map, out) {
