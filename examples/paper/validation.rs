@@ -204,8 +204,8 @@ impl Brief {
 
     /// The brief and the CPU time of a record's fields.
     fn from_fields(m: &std::collections::HashMap<String, String>) -> Option<(Self, f64)> {
-        let f = |k: &str| common::field::<f64>(&m, k);
-        let n = |k: &str| common::field::<usize>(&m, k);
+        let f = |k: &str| common::field::<f64>(m, k);
+        let n = |k: &str| common::field::<usize>(m, k);
         Some((
             Brief {
                 status: m.get("status")?.clone(),
