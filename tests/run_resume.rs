@@ -236,13 +236,7 @@ fn signal_ends_a_run_interrupted_and_resume_completes_it_identically(sig: &str, 
         k,
         "every converged increment is in response.csv"
     );
-    assert_eq!(
-        Checkpoint::read(&dir)
-            .unwrap()
-            .count("counters", 0)
-            .unwrap(),
-        k
-    );
+    assert_eq!(Checkpoint::read(&dir).unwrap().rows().unwrap(), k);
 
     let (code, err) = run_bin(&["run", "--resume", d, "--quiet"], 1);
     assert_eq!(code, 0, "{err}");
@@ -281,7 +275,7 @@ fn check_left_files(dir: &Path, reference: &[u8], kill: usize) {
     }
     if dir.join("checkpoint.bin").exists() {
         let c = Checkpoint::read(dir).unwrap_or_else(|e| panic!("kill {kill}: {e}"));
-        let rows = c.count("counters", 0).unwrap();
+        let rows = c.rows().unwrap();
         assert!(
             rows < lines.len().max(1),
             "kill {kill}: checkpoint of {rows} rows, file {}",

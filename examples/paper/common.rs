@@ -362,7 +362,7 @@ fn resume_point(
 ) -> Option<(ldpm::run::Checkpoint, usize, (f64, f64), String)> {
     let ckpt = ldpm::run::Checkpoint::read(dir).ok()?;
     ckpt.check_scene(&setup.scene).ok()?;
-    let k = ckpt.count("counters", 0).ok()?;
+    let k = ckpt.rows().ok()?;
     if k == 0 {
         return None;
     }

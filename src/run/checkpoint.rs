@@ -202,6 +202,13 @@ impl Checkpoint {
         to_count(x).ok_or_else(|| self.err(section, format!("word {index} = {x} is not a count")))
     }
 
+    /// The rows of `response.csv` that belong to the state (word 0 of `counters`; static runs:
+    /// the converged increments): 0 for the checkpoint written before the first increment,
+    /// from which a resume starts the run again.
+    pub fn rows(&self) -> Result<usize, CheckpointError> {
+        self.count("counters", 0)
+    }
+
     /// The file this checkpoint was read from (empty for one built in memory).
     pub fn path(&self) -> &Path {
         &self.path

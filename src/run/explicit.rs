@@ -170,7 +170,7 @@ pub fn run_from<L: FacetLaw + 'static>(
         words: Vec::new(),
     };
     if let Some(c) = resume {
-        obs.row = c.count("counters", 0)?;
+        obs.row = c.rows()?;
         let w = c.words_n("counters", 3)?;
         obs.peak = (w[1], w[2]);
         obs.fields

@@ -340,7 +340,7 @@ pub fn resume(
         }
         .into());
     }
-    if ckpt.count("counters", 0)? == 0 {
+    if ckpt.rows()? == 0 {
         return run(setup, dir, hooks);
     }
     setup
@@ -412,7 +412,7 @@ pub(crate) fn begin(
     all.extend(columns.iter().map(|c| c.to_string()));
     let outputs = match resume {
         Some(c) => {
-            let rows = c.count("counters", 0)?;
+            let rows = c.rows()?;
             summary.resumed_from = Some(rows);
             outputs::Outputs::reopen(out, all, setup, rows)?
         }
