@@ -264,8 +264,14 @@ pub fn read_record(
 /// The last commit that changed the library (`src/`, `Cargo.toml`, `Cargo.lock`), with `+dirty`
 /// when those files differ from it, or `unknown` without git: recorded with each run, so that a
 /// record kept by `--resume` across a change of the solver is said so. (The `paper` harness's own
-/// files are left out: they do not change what a run computes.)
+/// files are left out: they do not change what a run computes.) Read once, when the program
+/// starts (`main` asks first): the tree it was built from, not one edited while a long study runs.
 pub fn library_commit() -> String {
+    static AT_START: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    AT_START.get_or_init(library_commit_now).clone()
+}
+
+fn library_commit_now() -> String {
     let root = env!("CARGO_MANIFEST_DIR");
     let git = |args: &[&str]| -> Option<String> {
         let o = std::process::Command::new("git")

@@ -37,6 +37,8 @@ fn usage() -> String {
 }
 
 fn main() -> anyhow::Result<()> {
+    // The library's commit as the program starts, before a long study lets the tree change.
+    let _ = common::library_commit();
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut what: Option<String> = None;
     let mut quick = false;
