@@ -132,7 +132,11 @@ impl Plan {
                 splitting_thickness: 51.0,
                 diameters: vec![38.0, 76.0, 152.0, 304.0],
                 bending_scene: "three_point_bending_d50",
-                bending_set: krylov(),
+                // Each beam to 0.003 D or until its load has fallen to half its peak, whichever
+                // comes first: past its peak the D = 200 mm beam advances about 1 µm of deflection
+                // per increment (about 50 s each here), so 0.003 D = 0.6 mm would take some 500
+                // increments; half the peak covers the softening branch of every size alike.
+                bending_set: [krylov(), vec!["solver.load_drop=0.5".into()]].concat(),
                 depths: vec![50.0, 100.0, 200.0],
                 bending_target_per_depth: 0.003,
             }
