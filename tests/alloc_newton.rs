@@ -4,7 +4,7 @@
 //! counting global allocator (per thread) records the count at every residual evaluation, which
 //! opens each iteration. Between two residual evaluations of the same increment, after the first
 //! iteration, no allocation may happen — refactorizations and GMRES solves included, with double-
-//! and (for the Krylov policy) single-precision factors.
+//! and (for the Krylov policy, with either refactorization rule) single-precision factors.
 
 mod common;
 
@@ -60,6 +60,9 @@ impl<P: StaticProblem> StaticProblem for Probe<P> {
     }
     fn determinant_sign(&self) -> Option<DeterminantSign> {
         self.p.determinant_sign()
+    }
+    fn factor_work(&self) -> Option<FactorWork> {
+        self.p.factor_work()
     }
     fn measures(&self) -> Measures {
         self.p.measures()
@@ -177,10 +180,16 @@ fn newton_iterations_after_the_first_allocate_nothing() {
     ];
     // (LU kind, single-precision factors, policies): single-precision factors only as the Krylov
     // policy's preconditioner, as the scene allows
+    // the cost rule of refactorization needs the multifrontal LU's counts
+    let cost = TangentPolicy::Krylov(KrylovOptions {
+        refactor: KrylovRefactor::Cost,
+        max_iterations: COST_RULE_RESTART,
+        ..Default::default()
+    });
     let cases: [(LuKind, bool, &[TangentPolicy]); 3] = [
         (LuKind::Multifrontal, false, &policies),
         (LuKind::Simplicial, false, &policies),
-        (LuKind::Multifrontal, true, &[TangentPolicy::krylov()]),
+        (LuKind::Multifrontal, true, &[TangentPolicy::krylov(), cost]),
     ];
     for (kind, single, tangents) in cases {
         for &tangent in tangents {

@@ -104,6 +104,181 @@ fn displacement_control_reaches_the_full_newton_equilibria() {
     );
 }
 
+/// A problem that reports chosen factorization counts, so that the cost rule's factorization worth
+/// $c_{eq}$ is set by the test (the counts change no arithmetic of the problem).
+struct Priced<P> {
+    p: P,
+    work: FactorWork,
+}
+
+impl<P: StaticProblem> StaticProblem for Priced<P> {
+    type Snapshot = P::Snapshot;
+    fn n_unknowns(&self) -> usize {
+        self.p.n_unknowns()
+    }
+    fn residual_into(&mut self, u: &[f64], lambda: f64, out: &mut [f64]) -> Result<(), SolveError> {
+        self.p.residual_into(u, lambda, out)
+    }
+    fn reaction_norm(&self) -> f64 {
+        self.p.reaction_norm()
+    }
+    fn assemble(&mut self, u: &[f64], lambda: f64) -> Result<(), SolveError> {
+        self.p.assemble(u, lambda)
+    }
+    fn factorize(&mut self) -> Result<(), SolveError> {
+        self.p.factorize()
+    }
+    fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), SolveError> {
+        self.p.solve_in_place(rhs)
+    }
+    fn tangent_mul(&mut self, x: &[f64], y: &mut [f64]) -> Result<(), SolveError> {
+        self.p.tangent_mul(x, y)
+    }
+    fn reference_load(&self) -> &[f64] {
+        self.p.reference_load()
+    }
+    fn load_pattern(&self) -> &[f64] {
+        self.p.load_pattern()
+    }
+    fn weights(&self) -> &[f64] {
+        self.p.weights()
+    }
+    fn determinant_sign(&self) -> Option<DeterminantSign> {
+        self.p.determinant_sign()
+    }
+    fn factor_work(&self) -> Option<FactorWork> {
+        Some(self.work)
+    }
+    fn measures(&self) -> Measures {
+        self.p.measures()
+    }
+    fn reactions_into(&self, out: &mut Vec<f64>) {
+        self.p.reactions_into(out)
+    }
+    fn commit(&mut self, u: &[f64], lambda: f64) -> Result<usize, SolveError> {
+        self.p.commit(u, lambda)
+    }
+    fn adopt_flags(&mut self, u: &[f64], lambda: f64) -> Result<usize, SolveError> {
+        self.p.adopt_flags(u, lambda)
+    }
+    fn new_snapshot(&self) -> Self::Snapshot {
+        self.p.new_snapshot()
+    }
+    fn save(&self, snap: &mut Self::Snapshot) {
+        self.p.save(snap)
+    }
+    fn restore(&mut self, snap: &Self::Snapshot) {
+        self.p.restore(snap)
+    }
+}
+
+/// Counts whose factorization is worth `c` GMRES iterations of restart length `m` on `n` unknowns.
+fn work_worth(c: f64, n: usize, m: usize) -> FactorWork {
+    let (solve, product) = (1.0e6, 2.0e5);
+    let per = solve + product + 2.0 * n as f64 * m as f64;
+    FactorWork {
+        factor_flops: c * DENSE_OVER_SPARSE * per,
+        solve_flops: solve,
+        product_flops: product,
+    }
+}
+
+#[test]
+fn iteration_equivalent_prices_a_factorization() {
+    let (n, m) = (1000, 10);
+    for c in [0.5, 10.0, 250.0] {
+        let got = iteration_equivalent(&work_worth(c, n, m), n, m);
+        assert!((got - c).abs() <= 1e-12 * c, "{got} vs {c}");
+    }
+    let huge = iteration_equivalent(&work_worth(1e9, n, m), n, m);
+    assert_eq!(huge, MAX_ITERATION_EQUIVALENT);
+    let none = FactorWork {
+        factor_flops: 1.0,
+        solve_flops: 0.0,
+        product_flops: 0.0,
+    };
+    assert_eq!(iteration_equivalent(&none, 0, m), 0.0);
+}
+
+#[test]
+fn cost_rule_reaches_the_same_equilibria_and_prices_refactorizations() {
+    // The displacement-control set-up above (24 fixed steps deep into the nonlinear range, tight
+    // tolerances), under the Krylov policy with the iteration rule and with the cost rule at a
+    // cheap (c_eq = 0.5) and an expensive (c_eq = 200) factorization.
+    let run = |refactor: KrylovRefactor, worth: f64| {
+        let inner = tension_block([4, 4, 4], [25.0; 3], 11, talk_law(None));
+        let n = inner.n_unknowns();
+        let k = KrylovOptions {
+            refactor,
+            ..Default::default()
+        };
+        let mut p = Priced {
+            work: work_worth(worth, n, k.max_iterations),
+            p: inner,
+        };
+        let mut st = SolverState::initial(&mut p).unwrap();
+        let mut dc = DisplacementControl::new(DisplacementControlOptions {
+            dlambda: 0.25 * U_PEAK,
+            adaptive: false,
+            tangent: TangentPolicy::Krylov(k),
+            convergence: Convergence {
+                eta_r: 1e-9,
+                eta_u: 1e-9,
+                max_iterations: 40,
+                ..Default::default()
+            },
+            ..Default::default()
+        });
+        let mut rec = Recorder::new();
+        let rep = driver(Termination {
+            max_increments: 24,
+            ..Default::default()
+        })
+        .run(&mut p, &mut dc, &mut st, &mut [&mut rec]);
+        (rep, rec)
+    };
+    let (it, rit) = run(KrylovRefactor::Iterations, 0.0);
+    let (cheap, rcheap) = run(KrylovRefactor::Cost, 0.5);
+    let (dear, rdear) = run(KrylovRefactor::Cost, 200.0);
+    for (name, r) in [
+        ("iterations", &it),
+        ("cost 0.5", &cheap),
+        ("cost 200", &dear),
+    ] {
+        eprintln!(
+            "{name}: {:?}, {} it, {} fact, {} solves, {} krylov it",
+            r.stop, r.iterations, r.times.factorizations, r.times.solves, r.times.krylov_iterations
+        );
+        assert_eq!(r.stop, StopReason::MaxIncrements, "{name}");
+    }
+    let peak = it.peak_load;
+    for recs in [&rcheap, &rdear] {
+        assert_eq!(rit.records.len(), recs.records.len());
+        for (a, b) in rit.records.iter().zip(&recs.records) {
+            // the tolerance of the test above: both states meet ‖R‖ ≤ 1e-9 of the load scale
+            assert!(
+                (a.load - b.load).abs() <= 1e-6 * peak,
+                "increment {}: load {} vs {}",
+                a.increment,
+                a.load,
+                b.load
+            );
+            assert_eq!(a.switched, b.switched, "increment {}", a.increment);
+        }
+    }
+    // The renewal trigger fires when a solve costs the cycle's average: with a cheap factorization
+    // as soon as the counts rise, so more often than the half-cap trigger alone (the iteration
+    // rule); with a dear one (200 iterations' worth against a cap of 10) never before it.
+    assert!(
+        cheap.times.factorizations > it.times.factorizations,
+        "{} (c_eq 0.5) vs {} (iteration rule)",
+        cheap.times.factorizations,
+        it.times.factorizations
+    );
+    assert_eq!(dear.times.factorizations, it.times.factorizations);
+    assert_eq!(dear.times.krylov_iterations, it.times.krylov_iterations);
+}
+
 #[test]
 fn arc_length_tension_traces_the_full_newton_curve() {
     // The set-up of `lattice_in_tension_reaches_5_percent_of_the_peak` (216 nodes), stopped at 40 %
@@ -273,6 +448,19 @@ fn three_point_bending_quick_scene_same_curve_under_krylov() {
 
 /// The lagged factors in single precision: GMRES on the double-precision tangent still gives
 /// full Newton's curve (same criteria as with double-precision factors).
+/// The cost rule of refactorization (the scene's multifrontal LU gives the counts).
+#[test]
+fn three_point_bending_quick_scene_same_curve_under_the_cost_rule() {
+    same_curve_as_full_newton(
+        "krylov-cost",
+        &[
+            "solver.tangent=krylov",
+            "solver.factor_precision=single",
+            "solver.krylov_refactor=cost",
+        ],
+    );
+}
+
 #[test]
 fn three_point_bending_quick_scene_same_curve_under_single_precision_factors() {
     same_curve_as_full_newton(
@@ -343,6 +531,14 @@ fn krylov_keys_are_range_checked_and_named() {
         (
             &["solver.tangent=krylov", "solver.krylov_max_iterations=0"][..],
             "must be ≥ 1",
+        ),
+        (
+            &["solver.krylov_refactor=cost"][..],
+            "applies only to tangent = \"krylov\"",
+        ),
+        (
+            &["solver.tangent=krylov", "solver.krylov_refactor=often"][..],
+            "unknown variant",
         ),
         (
             &["solver.factor_precision=single"][..],

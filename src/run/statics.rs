@@ -29,15 +29,16 @@ use crate::material::words;
 use crate::scene::build::Setup;
 use crate::scene::tables::{
     ColoringName, DualsName, ElementAccessName, ElementModeName, FactorPrecisionName, JacobianName,
-    LinearName, LuKindName, OrderingName, PathConstraintName, PathSwitchName, SignRuleName,
-    SolverTable, StepperName, TangentName,
+    KrylovRefactorName, LinearName, LuKindName, OrderingName, PathConstraintName, PathSwitchName,
+    SignRuleName, SolverTable, StepperName, TangentName,
 };
 use crate::solve::lattice::{Control, ControlDof, LatticeProblem};
 use crate::solve::{
-    ArcLength, ArcLengthOptions, AttemptFailure, Convergence, DisplacementControl,
-    DisplacementControlOptions, Driver, DriverOptions, IncrementRecord, InitialStep, KrylovOptions,
-    Observer, PathConstraint, PathSwitch, RunReport, SignRule, SolveError, SolverState,
-    StaticProblem, Stepper, StopReason, TangentPolicy, Termination,
+    ArcLength, ArcLengthOptions, AttemptFailure, COST_RULE_RESTART, Convergence,
+    DisplacementControl, DisplacementControlOptions, Driver, DriverOptions, IncrementRecord,
+    InitialStep, KrylovOptions, KrylovRefactor, Observer, PathConstraint, PathSwitch, RunReport,
+    SignRule, SolveError, SolverState, StaticProblem, Stepper, StopReason, TangentPolicy,
+    Termination,
 };
 use std::path::Path;
 
@@ -110,6 +111,10 @@ fn tangent(s: &SolverTable) -> TangentPolicy {
         TangentName::Modified => TangentPolicy::modified(),
         TangentName::Krylov => {
             let mut k = KrylovOptions::default();
+            if s.krylov_refactor == Some(KrylovRefactorName::Cost) {
+                k.refactor = KrylovRefactor::Cost;
+                k.max_iterations = COST_RULE_RESTART;
+            }
             if let Some(m) = s.krylov_max_iterations {
                 k.max_iterations = m;
             }

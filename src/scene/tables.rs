@@ -342,6 +342,18 @@ pub enum FactorPrecisionName {
     Single,
 }
 
+/// When the Krylov tangent policy replaces its lagged factors (`[solver] krylov_refactor`; see
+/// [`crate::solve::KrylovRefactor`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KrylovRefactorName {
+    /// GMRES iterations against `krylov_max_iterations`.
+    #[default]
+    Iterations,
+    /// Excess GMRES iterations against the factorization's flops (multifrontal LU).
+    Cost,
+}
+
 /// Sign rules of the arc-length predictor.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -412,7 +424,8 @@ pub struct SolverTable {
     pub threads: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tangent: Option<TangentName>,
-    /// `tangent = "krylov"`: GMRES iterations before a refactorization (default 10).
+    /// `tangent = "krylov"`: GMRES iterations before a refactorization, also the restart length
+    /// (default 10; 30 with `krylov_refactor = "cost"`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub krylov_max_iterations: Option<usize>,
     /// `tangent = "krylov"` with the multifrontal LU: precision of the lagged factors that
@@ -422,6 +435,9 @@ pub struct SolverTable {
     /// `tangent = "krylov"`: relative residual of each linear solve (default 1e-4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub krylov_tolerance: Option<f64>,
+    /// `tangent = "krylov"`: the refactorization rule (default `"iterations"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub krylov_refactor: Option<KrylovRefactorName>,
     /// Relative residual tolerance $\eta_R$ (spec §5.6), default 1e-4.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tolerance: Option<f64>,
@@ -670,15 +686,22 @@ impl SolverTable {
             MAX_KRYLOV_ITERATIONS,
             " (also the GMRES restart length: its basis holds that many vectors)",
         )?;
-        if (self.krylov_max_iterations.is_some() || self.krylov_tolerance.is_some())
-            && self.tangent != Some(TangentName::Krylov)
-        {
-            let k = if self.krylov_max_iterations.is_some() {
-                "krylov_max_iterations"
-            } else {
-                "krylov_tolerance"
-            };
-            return Err((T, k.into(), "applies only to tangent = \"krylov\"".into()));
+        if self.tangent != Some(TangentName::Krylov) {
+            let given = [
+                (
+                    "krylov_max_iterations",
+                    self.krylov_max_iterations.is_some(),
+                ),
+                ("krylov_tolerance", self.krylov_tolerance.is_some()),
+                ("krylov_refactor", self.krylov_refactor.is_some()),
+            ];
+            if let Some((k, _)) = given.iter().find(|(_, set)| *set) {
+                return Err((
+                    T,
+                    (*k).into(),
+                    "applies only to tangent = \"krylov\"".into(),
+                ));
+            }
         }
         if self.factor_precision == Some(FactorPrecisionName::Single) {
             if self.tangent != Some(TangentName::Krylov) {
@@ -763,7 +786,7 @@ impl SolverTable {
             return Err((T, "safety".into(), format!("{s} must be in (0, 1]")));
         }
         let explicit = self.stepper == StepperName::Explicit;
-        let statics: [(&str, bool); 19] = [
+        let statics: [(&str, bool); 20] = [
             ("duals", self.duals.is_some()),
             ("element_access", self.element_access.is_some()),
             ("symbolic_reuse", self.symbolic_reuse.is_some()),
@@ -779,6 +802,7 @@ impl SolverTable {
                 self.krylov_max_iterations.is_some(),
             ),
             ("krylov_tolerance", self.krylov_tolerance.is_some()),
+            ("krylov_refactor", self.krylov_refactor.is_some()),
             ("factor_precision", self.factor_precision.is_some()),
             ("tolerance", self.tolerance.is_some()),
             ("correction_tolerance", self.correction_tolerance.is_some()),

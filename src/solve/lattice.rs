@@ -31,42 +31,56 @@
 
 use super::SolveError;
 use super::dissipation::{EnergyIncrement, tet_energy_increment};
-use super::problem::{DeterminantSign, Measures, StaticProblem};
+use super::problem::{DeterminantSign, FactorWork, Measures, StaticProblem};
 use crate::assembly::{Residual, ResidualScratch, System};
 use crate::jacobian::{JacobianBackend, JacobianError};
-use crate::linalg::{AnySolver, DenseLu, FaerLu, LinearSolveError, LinearSolver};
+use crate::linalg::{AnySolver, DenseLu, FactorCounts, FaerLu, LinearSolveError, LinearSolver};
 use crate::material::{FacetLaw, FacetStrain};
 use crate::scalar::re;
 use nalgebra::SVector;
 use num_dual::{Derivative, Dual64, DualSVec64};
 
-/// A linear solver that may report the sign of the determinant of its last factorization.
-pub trait DeterminantReport {
+/// A linear solver that may report the sign of the determinant of its last factorization and the
+/// size and work of its factors.
+pub trait FactorReport {
     fn determinant_sign(&self) -> Option<DeterminantSign> {
+        None
+    }
+    /// nnz(L+U) and the flops of one numeric factorization, where the solver knows them.
+    fn factor_counts(&self) -> Option<FactorCounts> {
         None
     }
 }
 
 /// Available with `LuKind::Simplicial` (the variant that keeps its factors); `None` otherwise.
-impl DeterminantReport for FaerLu {
+impl FactorReport for FaerLu {
     fn determinant_sign(&self) -> Option<DeterminantSign> {
         FaerLu::determinant_sign(self).map(|(sign, negative)| DeterminantSign {
             sign,
             negative_pivots: Some(negative),
         })
     }
+    fn factor_counts(&self) -> Option<FactorCounts> {
+        self.multifrontal_counts()
+    }
 }
 
-impl DeterminantReport for AnySolver {
+impl FactorReport for AnySolver {
     fn determinant_sign(&self) -> Option<DeterminantSign> {
         AnySolver::determinant_sign(self).map(|(sign, negative)| DeterminantSign {
             sign,
             negative_pivots: Some(negative),
         })
     }
+    fn factor_counts(&self) -> Option<FactorCounts> {
+        match self {
+            AnySolver::Faer(s) => s.multifrontal_counts(),
+            AnySolver::Dense(_) => None,
+        }
+    }
 }
 
-impl DeterminantReport for DenseLu {
+impl FactorReport for DenseLu {
     fn determinant_sign(&self) -> Option<DeterminantSign> {
         DenseLu::determinant_sign(self).map(|(sign, negative)| DeterminantSign {
             sign,
@@ -142,7 +156,7 @@ impl<L, B, S> LatticeProblem<L, B, S>
 where
     L: FacetLaw,
     B: JacobianBackend<System<L>>,
-    S: LinearSolver + DeterminantReport,
+    S: LinearSolver + FactorReport,
 {
     /// Prepares the backend, analyses the pattern and sizes every work vector.
     pub fn new(sys: System<L>, backend: B, mut solver: S) -> Result<Self, SolveError> {
@@ -287,7 +301,7 @@ impl<L, B, S> StaticProblem for LatticeProblem<L, B, S>
 where
     L: FacetLaw,
     B: JacobianBackend<System<L>>,
-    S: LinearSolver + DeterminantReport,
+    S: LinearSolver + FactorReport,
 {
     type Snapshot = Vec<L::History>;
 
@@ -404,6 +418,14 @@ where
 
     fn determinant_sign(&self) -> Option<DeterminantSign> {
         self.solver.determinant_sign()
+    }
+
+    fn factor_work(&self) -> Option<FactorWork> {
+        self.solver.factor_counts().map(|c| FactorWork {
+            factor_flops: c.flops,
+            solve_flops: 2.0 * c.nnz_lu,
+            product_flops: 2.0 * self.values.len() as f64,
+        })
     }
 
     fn measures(&self) -> Measures {

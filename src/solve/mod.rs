@@ -64,10 +64,13 @@ pub use driver::{
 };
 pub use newton::{DisplacementControl, DisplacementControlOptions};
 pub use observe::{AttemptFailure, CsvObserver, IncrementRecord, Observer, PhaseTimes, Recorder};
-pub use problem::{DeterminantSign, Measures, StaticProblem};
+pub use problem::{DeterminantSign, FactorWork, Measures, StaticProblem};
 pub use sign::{SignChoice, SignRule};
 pub use state::SolverState;
-pub use tangent::{KrylovOptions, TangentPolicy};
+pub use tangent::{
+    COST_RULE_RESTART, DENSE_OVER_SPARSE, KrylovOptions, KrylovRefactor, MAX_ITERATION_EQUIVALENT,
+    TangentPolicy, iteration_equivalent,
+};
 
 use thiserror::Error;
 

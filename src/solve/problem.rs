@@ -42,6 +42,19 @@ pub struct DeterminantSign {
     pub negative_pivots: Option<usize>,
 }
 
+/// Work of one factorization and of the two sparse kernels of a Krylov iteration, in flops, from
+/// the linear solver's symbolic counts: what the cost rule of the Krylov tangent policy
+/// ([`super::KrylovRefactor::Cost`]) weighs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FactorWork {
+    /// One numeric factorization (from the supernode sizes of the analysed ordering).
+    pub factor_flops: f64,
+    /// One forward and back substitution with the factors: $2\,\mathrm{nnz}(L+U)$.
+    pub solve_flops: f64,
+    /// One product with the tangent: $2\,\mathrm{nnz}(K_T)$.
+    pub product_flops: f64,
+}
+
 /// Scalar measures of a state that the driver reports and terminates on.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Measures {
@@ -100,6 +113,13 @@ pub trait StaticProblem {
 
     /// Sign of $\det K_T$ of the last factorization, if the linear solver can tell.
     fn determinant_sign(&self) -> Option<DeterminantSign> {
+        None
+    }
+
+    /// The work counts of the linear solver's factorization and solves, where it knows them (the
+    /// multifrontal LU does, from its symbolic analysis). `None`: the Krylov cost rule falls back
+    /// to the iteration rule.
+    fn factor_work(&self) -> Option<FactorWork> {
         None
     }
 

@@ -27,6 +27,33 @@
 //!   factorization; a stepper that needs it ([`crate::solve::SignRule::DeterminantSign`]) asks
 //!   for a factorization at the start of each increment.
 //!
+//! **When to refactorize** ([`KrylovRefactor`]). The rule above (`Iterations`, the default) counts
+//! GMRES iterations against the fixed `max_iterations`, which was chosen where one factorization
+//! costs about ten GMRES iterations. That ratio grows with the mesh: nested dissection of a 3D
+//! lattice gives $O(N^2)$ factorization flops against $O(N^{4/3})$ for a substitution with the
+//! factors (measured with single-precision factors on the notched beams of
+//! `examples/increment_scaling.rs`: 27 iterations' worth at 14k unknowns, 49 at 47k). The `Cost`
+//! rule (PROPOSAL) prices a factorization from the solver's symbolic counts ([`FactorWork`]) as
+//! $$c_{eq}=\frac{F}{\kappa\,(S+P+2nm)}$$
+//! GMRES iterations, $F$ its flops, $S=2\,\mathrm{nnz}(L+U)$ and $P=2\,\mathrm{nnz}(K_T)$ the flops of a
+//! substitution and of a product, $2nm$ the mean Gram–Schmidt work ($m$ = `max_iterations`, the
+//! restart length), and $\kappa=$ [`DENSE_OVER_SPARSE`] the speed of the factorization's dense kernels
+//! over the memory-bound sparse kernels (6.7 on the 100 mm cube's tangent, 24k unknowns: 13.6
+//! against 2.0 GFLOP/s; the same in single precision, where both run at twice the rate; the
+//! formula gives 33 for the 14k-unknown beam above). A factorization and the $j$ GMRES solves
+//! that use it cost $c_{eq}+\sum_{i\le j}k_i$ iterations, $k_i$ those of solve $i$; the average per
+//! solve falls while the solves stay cheap and rises once they cost more than the average, so
+//! the rule refactorizes at the next assembly when the last solve's $k_j$ reaches
+//! $(c_{eq}+\sum_{i\le j}k_i)/j$ (the renewal rule: the cycle that minimizes the average cost per
+//! solve when the counts rise after each factorization), and also, as `Iterations` does, when
+//! $k_j>m/2$ (the next solve would likely exceed the cap and waste $m$ iterations before its
+//! factorization). A solve that does not converge in $m$ iterations refactorizes at once, and a
+//! poor Newton contraction does at the next assembly (`slow_ratio`). With the cost rule $m$
+//! defaults to [`COST_RULE_RESTART`] (30) instead of 10, so that a dear factorization is kept
+//! through solves of up to 15 iterations. The decision uses counts only, never clocks, so a run
+//! is the same on every machine. Where the problem has no counts ([`StaticProblem::factor_work`]
+//! is `None`: a direct LU other than the multifrontal one) the rule is `Iterations`.
+//!
 //! The lagged factors may be stored in single precision (`[solver] factor_precision =
 //! "single"`, [`crate::linalg::FaerLuOptions::single`]; PROPOSAL): a preconditioner need not be
 //! exact, GMRES on the double-precision tangent sets the accuracy of each step, and the factors
@@ -47,7 +74,7 @@
 //! triangular solve with the lagged factors). GMRES time is part of the `solve` time.
 
 use super::observe::{PhaseTimes, timed};
-use super::problem::{DeterminantSign, StaticProblem};
+use super::problem::{DeterminantSign, FactorWork, StaticProblem};
 use super::{SolveError, check_finite};
 use crate::linalg::{Gmres, GmresOptions, KrylovOperator};
 use std::time::Instant;
@@ -76,6 +103,45 @@ pub struct KrylovOptions {
     pub tolerance: f64,
     /// Refactorize at the next assembly when $\|R_i\|/\|R_{i-1}\|$ exceeds this.
     pub slow_ratio: f64,
+    /// When the lagged factors are replaced (module docs, *When to refactorize*).
+    pub refactor: KrylovRefactor,
+}
+
+/// The refactorization rule of the Krylov policy (module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum KrylovRefactor {
+    /// A solve that needs more than half of `max_iterations` asks for a factorization at the next
+    /// assembly; one that needs more than `max_iterations` refactorizes at once.
+    #[default]
+    Iterations,
+    /// The renewal rule: a solve dearer than the average cost per solve of the current factorization
+    /// (its flops priced in GMRES iterations) asks for a new one; also the half-cap trigger of
+    /// `Iterations`.
+    Cost,
+}
+
+/// $\kappa$ of the cost rule: flops per second of a factorization's dense kernels over those of a
+/// sparse substitution or product (module docs; 6.7 measured on the 100 mm cube's tangent, rounded
+/// up, which leans towards keeping the factors).
+pub const DENSE_OVER_SPARSE: f64 = 8.0;
+
+/// Cap of $c_{eq}$ (a factorization worth more iterations than this is priced at this).
+pub const MAX_ITERATION_EQUIVALENT: f64 = 1.0e4;
+
+/// `max_iterations` (restart length and cap) of the cost rule when the scene does not set it:
+/// on the 47k-unknown notched beam (`examples/increment_scaling.rs`) 30 gave fewer factorizations
+/// and less time per increment than 10, with either rule.
+pub const COST_RULE_RESTART: usize = 30;
+
+/// The factorization's worth in GMRES iterations, $c_{eq}$ (module docs), for `n` unknowns and
+/// restart length `m`.
+pub fn iteration_equivalent(w: &FactorWork, n: usize, m: usize) -> f64 {
+    let per_iteration = w.solve_flops + w.product_flops + 2.0 * n as f64 * m as f64;
+    if per_iteration > 0.0 {
+        (w.factor_flops / (DENSE_OVER_SPARSE * per_iteration)).min(MAX_ITERATION_EQUIVALENT)
+    } else {
+        0.0
+    }
 }
 
 impl Default for KrylovOptions {
@@ -90,6 +156,7 @@ impl Default for KrylovOptions {
             max_iterations: 10,
             tolerance: 1e-4,
             slow_ratio: 0.9,
+            refactor: KrylovRefactor::Iterations,
         }
     }
 }
@@ -218,6 +285,13 @@ pub(crate) struct Tangent {
     rhs: Vec<f64>,
     /// (increment, iteration) of the last refresh, to locate errors of later solves.
     at: (usize, usize),
+    /// Cost rule: the last factorization's worth in GMRES iterations ($c_{eq}$; `None` under the
+    /// iteration rule or without counts).
+    equivalent: Option<f64>,
+    /// Cost rule: GMRES iterations since the last factorization.
+    cycle_iterations: usize,
+    /// Cost rule: GMRES solves since the last factorization.
+    cycle_solves: usize,
 }
 
 impl Tangent {
@@ -231,6 +305,9 @@ impl Tangent {
         self.factored = false;
         self.current = false;
         self.force = false;
+        self.equivalent = None;
+        self.cycle_iterations = 0;
+        self.cycle_solves = 0;
         if let TangentPolicy::Krylov(k) = policy {
             self.gmres.resize(n, k.max_iterations);
             self.rhs.resize(n, 0.0);
@@ -274,6 +351,17 @@ impl Tangent {
         self.factored = true;
         self.current = true;
         self.force = false;
+        self.cycle_iterations = 0;
+        self.cycle_solves = 0;
+        if let TangentPolicy::Krylov(k) = self.policy
+            && k.refactor == KrylovRefactor::Cost
+            && self.equivalent.is_none()
+        {
+            // the pattern and ordering are fixed: the counts of the first factorization hold
+            self.equivalent = p
+                .factor_work()
+                .map(|w| iteration_equivalent(&w, p.n_unknowns(), k.max_iterations));
+        }
         Ok(())
     }
 
@@ -341,6 +429,15 @@ impl Tangent {
             // more than half the cap: the next solve would likely exceed it
             if 2 * rep.iterations > k.max_iterations {
                 self.force = true;
+            }
+            // the cost rule: this solve cost at least the cycle's average per solve
+            if let Some(c) = self.equivalent {
+                self.cycle_iterations += rep.iterations;
+                self.cycle_solves += 1;
+                let average = (c + self.cycle_iterations as f64) / self.cycle_solves as f64;
+                if rep.iterations as f64 >= average {
+                    self.force = true;
+                }
             }
             return Ok(());
         }
