@@ -28,32 +28,40 @@ fn interp(path: &[(f64, f64)], x: f64) -> f64 {
     a.1 + (b.1 - a.1) * (x - a.0) / (b.0 - a.0)
 }
 
+/// 24 fixed displacement steps of 0.25 U_PEAK with tight Newton tolerances (1e-9), recorded.
+fn pull_in_fixed_steps<P: StaticProblem>(
+    p: &mut P,
+    tangent: TangentPolicy,
+) -> (RunReport, Recorder) {
+    let mut st = SolverState::initial(p).unwrap();
+    let mut dc = DisplacementControl::new(DisplacementControlOptions {
+        dlambda: 0.25 * U_PEAK,
+        adaptive: false,
+        tangent,
+        convergence: Convergence {
+            eta_r: 1e-9,
+            eta_u: 1e-9,
+            max_iterations: 40,
+            ..Default::default()
+        },
+        ..Default::default()
+    });
+    let mut rec = Recorder::new();
+    let rep = driver(Termination {
+        max_increments: 24,
+        ..Default::default()
+    })
+    .run(p, &mut dc, &mut st, &mut [&mut rec]);
+    (rep, rec)
+}
+
 #[test]
 fn displacement_control_reaches_the_full_newton_equilibria() {
     // Tension block pulled in fixed steps of 0.25 U_PEAK far into the nonlinear range; tight
     // Newton tolerances so that both policies stop close to the same equilibrium.
     let run = |tangent: TangentPolicy| {
         let mut p = tension_block([4, 4, 4], [25.0; 3], 11, talk_law(None));
-        let mut st = SolverState::initial(&mut p).unwrap();
-        let mut dc = DisplacementControl::new(DisplacementControlOptions {
-            dlambda: 0.25 * U_PEAK,
-            adaptive: false,
-            tangent,
-            convergence: Convergence {
-                eta_r: 1e-9,
-                eta_u: 1e-9,
-                max_iterations: 40,
-                ..Default::default()
-            },
-            ..Default::default()
-        });
-        let mut rec = Recorder::new();
-        let rep = driver(Termination {
-            max_increments: 24,
-            ..Default::default()
-        })
-        .run(&mut p, &mut dc, &mut st, &mut [&mut rec]);
-        (rep, rec)
+        pull_in_fixed_steps(&mut p, tangent)
     };
     let (full, rf) = run(TangentPolicy::Full);
     let (kry, rk) = run(TangentPolicy::krylov());
@@ -216,26 +224,7 @@ fn cost_rule_reaches_the_same_equilibria_and_prices_refactorizations() {
             work: work_worth(worth, n, k.max_iterations),
             p: inner,
         };
-        let mut st = SolverState::initial(&mut p).unwrap();
-        let mut dc = DisplacementControl::new(DisplacementControlOptions {
-            dlambda: 0.25 * U_PEAK,
-            adaptive: false,
-            tangent: TangentPolicy::Krylov(k),
-            convergence: Convergence {
-                eta_r: 1e-9,
-                eta_u: 1e-9,
-                max_iterations: 40,
-                ..Default::default()
-            },
-            ..Default::default()
-        });
-        let mut rec = Recorder::new();
-        let rep = driver(Termination {
-            max_increments: 24,
-            ..Default::default()
-        })
-        .run(&mut p, &mut dc, &mut st, &mut [&mut rec]);
-        (rep, rec)
+        pull_in_fixed_steps(&mut p, TangentPolicy::Krylov(k))
     };
     let (it, rit) = run(KrylovRefactor::Iterations, 0.0);
     let (cheap, rcheap) = run(KrylovRefactor::Cost, 0.5);
