@@ -55,6 +55,25 @@ fn pull_in_fixed_steps<P: StaticProblem>(
     (rep, rec)
 }
 
+/// Two fixed-step pulls reached the same equilibria: the same steps, loads within 1e-6 of `peak`
+/// and the same switched counts. Both states satisfy ‖R‖ ≤ 1e-9 of the load scale and the same
+/// committed path: the loads agree to that order; 1e-6 of the peak leaves three orders for the
+/// history differences that 1e-9-level state differences propagate through 24 commits.
+fn same_equilibria(a: &Recorder, b: &Recorder, peak: f64) {
+    assert_eq!(a.records.len(), b.records.len());
+    for (a, b) in a.records.iter().zip(&b.records) {
+        assert_eq!(a.lambda, b.lambda, "increment {}", a.increment);
+        assert!(
+            (a.load - b.load).abs() <= 1e-6 * peak,
+            "increment {}: load {} vs {}",
+            a.increment,
+            a.load,
+            b.load
+        );
+        assert_eq!(a.switched, b.switched, "increment {}", a.increment);
+    }
+}
+
 #[test]
 fn displacement_control_reaches_the_full_newton_equilibria() {
     // Tension block pulled in fixed steps of 0.25 U_PEAK far into the nonlinear range; tight
@@ -78,7 +97,6 @@ fn displacement_control_reaches_the_full_newton_equilibria() {
     );
     assert_eq!(full.stop, StopReason::MaxIncrements);
     assert_eq!(kry.stop, StopReason::MaxIncrements);
-    assert_eq!(rf.records.len(), rk.records.len());
     let peak = full.peak_load;
     // Deep in the nonlinear range (where the tangent changes most): the last step's load increase
     // is below 10 % of the first (elastic) one.
@@ -88,20 +106,7 @@ fn displacement_control_reaches_the_full_newton_equilibria() {
         loads[n - 1] - loads[n - 2] < 0.1 * loads[0],
         "still nearly elastic: {loads:?}"
     );
-    for (a, b) in rf.records.iter().zip(&rk.records) {
-        assert_eq!(a.lambda, b.lambda, "increment {}", a.increment);
-        // Both states satisfy ‖R‖ ≤ 1e-9 of the load scale and the same committed path: the loads
-        // agree to that order; 1e-6 of the peak leaves three orders for the history differences
-        // that 1e-9-level state differences propagate through 24 commits.
-        assert!(
-            (a.load - b.load).abs() <= 1e-6 * peak,
-            "increment {}: load {} (full) vs {} (krylov)",
-            a.increment,
-            a.load,
-            b.load
-        );
-        assert_eq!(a.switched, b.switched, "increment {}", a.increment);
-    }
+    same_equilibria(&rf, &rk, peak);
     // The point of the policy: factorizations only when the lagged ones stop preconditioning.
     assert!(kry.times.krylov_iterations > 0);
     assert!(
@@ -241,20 +246,8 @@ fn cost_rule_reaches_the_same_equilibria_and_prices_refactorizations() {
         assert_eq!(r.stop, StopReason::MaxIncrements, "{name}");
     }
     let peak = it.peak_load;
-    for recs in [&rcheap, &rdear] {
-        assert_eq!(rit.records.len(), recs.records.len());
-        for (a, b) in rit.records.iter().zip(&recs.records) {
-            // the tolerance of the test above: both states meet ‖R‖ ≤ 1e-9 of the load scale
-            assert!(
-                (a.load - b.load).abs() <= 1e-6 * peak,
-                "increment {}: load {} vs {}",
-                a.increment,
-                a.load,
-                b.load
-            );
-            assert_eq!(a.switched, b.switched, "increment {}", a.increment);
-        }
-    }
+    same_equilibria(&rit, &rcheap, peak);
+    same_equilibria(&rit, &rdear, peak);
     // The renewal trigger fires when a solve costs the cycle's average: with a cheap factorization
     // as soon as the counts rise, so more often than the half-cap trigger alone (the iteration
     // rule); with a dear one (200 iterations' worth against a cap of 10) never before it.

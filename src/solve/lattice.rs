@@ -52,14 +52,15 @@ pub trait FactorReport {
     }
 }
 
-/// Available with `LuKind::Simplicial` (the variant that keeps its factors); `None` otherwise.
 impl FactorReport for FaerLu {
+    /// Available with `LuKind::Simplicial` (the variant that keeps its factors); `None` otherwise.
     fn determinant_sign(&self) -> Option<DeterminantSign> {
         FaerLu::determinant_sign(self).map(|(sign, negative)| DeterminantSign {
             sign,
             negative_pivots: Some(negative),
         })
     }
+    /// Available with `LuKind::Multifrontal` (from its supernode sizes); `None` otherwise.
     fn factor_counts(&self) -> Option<FactorCounts> {
         self.multifrontal_counts()
     }
