@@ -173,10 +173,16 @@ impl Mf {
             Mf::Single(m) => m.factorize(values, par),
         }
     }
-    fn solve_in_place(&mut self, rhs: &mut [f64]) {
+    fn solve_splits(&self) -> bool {
         match self {
-            Mf::Double(m) => m.solve_in_place(rhs),
-            Mf::Single(m) => m.solve_in_place(rhs),
+            Mf::Double(m) => m.solve_splits(),
+            Mf::Single(m) => m.solve_splits(),
+        }
+    }
+    fn solve_in_place(&mut self, rhs: &mut [f64], par: Par) {
+        match self {
+            Mf::Double(m) => m.solve_in_place_par(rhs, par),
+            Mf::Single(m) => m.solve_in_place_par(rhs, par),
         }
     }
     /// $\varepsilon$ of the stored factors over $\varepsilon_{64}$ (the scale of the probe's
@@ -460,6 +466,15 @@ impl FaerLu {
         })
     }
 
+    /// Whether a solve runs on two threads: the multifrontal LU with `threads > 1` and factors
+    /// whose supernodal tree splits into two even subtrees (see [`super::multifrontal`],
+    /// *Threads*; the same solution bit for bit as one thread).
+    pub fn solve_on_two_threads(&self) -> bool {
+        self.opts.threads > 1
+            && self.path == Path::Multifrontal
+            && self.mf.as_ref().is_some_and(Mf::solve_splits)
+    }
+
     /// $\mathrm{nnz}(L)+\mathrm{nnz}(U)$ of the kept simplicial factors (the diagonal counted
     /// once); `None` unless kind = Simplicial and factored.
     pub fn factor_nnz(&self) -> Option<usize> {
@@ -656,7 +671,7 @@ impl FaerLu {
         let par = self.par();
         let n = self.n;
         if self.path == Path::Multifrontal {
-            self.mf.as_mut().expect("analysed").solve_in_place(rhs);
+            self.mf.as_mut().expect("analysed").solve_in_place(rhs, par);
             return;
         }
         let mat = MatMut::from_column_major_slice_mut(rhs, n, 1);

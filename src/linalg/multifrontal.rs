@@ -60,6 +60,20 @@
 //! triangular solves of faer run on `par`. faer splits those over output blocks without changing
 //! the order of any sum, so the factors are the same for every thread count (checked in
 //! `tests/linalg_ordering.rs`).
+//!
+//! The solve (memory-bound: one read of the panels per sweep, small dense kernels) uses the
+//! tree instead, on two threads when `par` has more than one. Below the root's chain of single
+//! children the first supernode with several children (nested dissection's top separator) has
+//! subtrees that are contiguous in the postorder; they are split into two groups $A$ (supernodes
+//! `0..a`) and $B$ (`a..b`) of the most even panel sizes, and `b..` is the chain $T$ above them.
+//! A column of $A$ has its rows in $A\cup T$, one of $B$ in $B\cup T$. Forward, $A$ and $B$ are
+//! swept at once: $A$ subtracts its updates of $T$'s rows in place, $B$ writes its own into a log
+//! (the rows are known at analysis), replayed after both in $B$'s order; then $T$. Every entry of
+//! $w$ thus receives the same subtractions in the same order as in the one-thread sweep (all of
+//! $A$'s before all of $B$'s, as in the postorder), so the result is the same bit for bit.
+//! Backward, $T$ first, then $A$ and $B$ at once: they read $T$ and write only their own columns.
+//! The split is used where the smaller group has at least a quarter of the panels and the
+//! panels are large enough to pay for the join ([`SPLIT_MIN_ENTRIES`]).
 
 use super::LinearSolveError;
 use super::ordering::inverse_permutation;
@@ -150,8 +164,14 @@ pub struct Multifrontal<T: FactorScalar = f64> {
     /// Local row permutation of every block (forward, within the block) and its inverse scratch.
     piv: Vec<usize>,
     piv_inv: Vec<usize>,
-    /// Scratch of one front's index range (the solve).
+    /// Scratch of one front's index range (the solve), and a second one for the second sweep of
+    /// a split solve.
     front: Vec<T>,
+    front_b: Vec<T>,
+    /// The two-subtree split of the solve (module docs, *Threads*), where it pays.
+    split_solve: Option<SolveSplit>,
+    /// The logged updates of the split's second subtree to the rows above it.
+    far_log: Vec<T>,
     /// The two update stacks (module docs).
     stacks: [Vec<T>; 2],
     work: Vec<T>,
@@ -440,6 +460,7 @@ impl<T: FactorScalar> Multifrontal<T> {
                 peaks[own] = peaks[own].max(tops[own]);
             }
         }
+        let split_solve = SolveSplit::find(&sup_ptr, &pat_ptr, &pattern, &children, &has_parent);
         let mem = MemBuffer::try_new(StackReq::any_of(&[lu_in_place_scratch::<usize, T>(
             max_ns,
             max_ns,
@@ -467,6 +488,12 @@ impl<T: FactorScalar> Multifrontal<T> {
             piv: vec![0usize; n],
             piv_inv: vec![0usize; max_ns],
             front: vec![T::of(0.0); max_front],
+            front_b: match &split_solve {
+                Some(_) => vec![T::of(0.0); max_front],
+                None => Vec::new(),
+            },
+            far_log: vec![T::of(0.0); split_solve.as_ref().map_or(0, |p| p.far_rows.len())],
+            split_solve,
             stacks: [vec![T::of(0.0); peaks[0]], vec![T::of(0.0); peaks[1]]],
             work: vec![T::of(0.0); n.max(1)],
             mem,
@@ -603,22 +630,136 @@ impl<T: FactorScalar> Multifrontal<T> {
         Ok((sign, negative))
     }
 
-    /// Solves A x = rhs in place (`work`: the permuted vector). Supernode by supernode with
-    /// faer's dense kernels on the stored panels: forward, $y=\Pi_s w_{[b_s,e_s)}$,
+    /// Solves A x = rhs in place (`work`: the permuted vector), on one thread. Supernode by
+    /// supernode with faer's dense kernels on the stored panels: forward, $y=\Pi_s w_{[b_s,e_s)}$,
     /// $L_{11}y=y$ (unit lower), $w_{R_s}\mathrel{-}=L_{21}y$ (one product, one scatter);
     /// backward, $y=w_{[b_s,e_s)}-U_{12}w_{R_s}$ (one gather, one product), $U_{11}y=y$. The
-    /// panels are read once, contiguously, per solve; the kernels run sequentially (the solve
-    /// is bound by memory bandwidth, and sequential kernels keep it independent of the thread
-    /// count).
+    /// panels are read once, contiguously, per solve.
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
+        self.solve_in_place_par(rhs, Par::Seq);
+    }
+
+    /// [`Self::solve_in_place`] with the two-subtree split on two threads of rayon's current
+    /// pool when `par` has more than one thread and the factors have a split (module docs,
+    /// *Threads*): the same result, bit for bit, as one thread.
+    pub fn solve_in_place_par(&mut self, rhs: &mut [f64], par: Par) {
         let n = self.n;
+        let nsup = self.sup_ptr.len() - 1;
         let w = &mut self.work[..n];
         for k in 0..n {
             w[k] = T::of(rhs[self.fwd[k]]);
         }
-        let nsup = self.sup_ptr.len() - 1;
-        let mut tmp = std::mem::take(&mut self.front);
-        for s in 0..nsup {
+        let panels = Panels {
+            sup_ptr: &self.sup_ptr,
+            pat_ptr: &self.pat_ptr,
+            pattern: &self.pattern,
+            l_off: &self.l_off,
+            u_off: &self.u_off,
+            lu: &self.lu,
+            piv: &self.piv,
+        };
+        let tmp = &mut self.front;
+        match (&self.split_solve, par.degree() > 1) {
+            (Some(sp), true) => {
+                let tmp_b = &mut self.front_b;
+                let log = &mut self.far_log;
+                // forward: the two subtrees at once, the second one's updates above it logged
+                let (wa, rest) = w.split_at_mut(sp.col_a);
+                let (wb, wt) = rest.split_at_mut(sp.col_b - sp.col_a);
+                rayon::join(
+                    || {
+                        let mut far = Far::Direct {
+                            w: &mut *wt,
+                            base: sp.col_b,
+                        };
+                        panels.forward(0..sp.sup_a, wa, 0, &mut far, tmp);
+                    },
+                    || {
+                        let mut far = Far::Log {
+                            log: &mut log[..],
+                            next: 0,
+                        };
+                        panels.forward(sp.sup_a..sp.sup_b, wb, sp.col_a, &mut far, tmp_b);
+                    },
+                );
+                for (&row, &v) in sp.far_rows.iter().zip(log.iter()) {
+                    wt[row - sp.col_b] -= v;
+                }
+                panels.forward(sp.sup_b..nsup, w, 0, &mut Far::None, tmp);
+                // backward: the rows above the subtrees first, then both subtrees at once
+                panels.backward(sp.sup_b..nsup, w, 0, &[], 0, tmp);
+                let (wa, rest) = w.split_at_mut(sp.col_a);
+                let (wb, wt) = rest.split_at_mut(sp.col_b - sp.col_a);
+                let wt = &*wt;
+                rayon::join(
+                    || panels.backward(0..sp.sup_a, wa, 0, wt, sp.col_b, tmp),
+                    || panels.backward(sp.sup_a..sp.sup_b, wb, sp.col_a, wt, sp.col_b, tmp_b),
+                );
+            }
+            _ => {
+                panels.forward(0..nsup, w, 0, &mut Far::None, tmp);
+                panels.backward(0..nsup, w, 0, &[], 0, tmp);
+            }
+        }
+        for k in 0..n {
+            rhs[self.fwd[k]] = w[k].f64();
+        }
+    }
+
+    /// Whether the solve splits into two subtrees on two threads (module docs, *Threads*).
+    pub fn solve_splits(&self) -> bool {
+        self.split_solve.is_some()
+    }
+}
+
+/// The stored panels, read by the solve's sweeps.
+struct Panels<'a, T> {
+    sup_ptr: &'a [usize],
+    pat_ptr: &'a [usize],
+    pattern: &'a [usize],
+    l_off: &'a [usize],
+    u_off: &'a [usize],
+    lu: &'a [T],
+    piv: &'a [usize],
+}
+
+/// Where a forward sweep puts its updates of rows past the columns it owns.
+enum Far<'a, T> {
+    /// There are none (the sweep owns every row it reaches).
+    None,
+    /// Subtracted in place from `w`, which holds the rows from `base` on.
+    Direct { w: &'a mut [T], base: usize },
+    /// Logged in order, for a replay after the other subtree's sweep.
+    Log { log: &'a mut [T], next: usize },
+}
+
+impl<T: FactorScalar> Far<'_, T> {
+    #[inline]
+    fn sub(&mut self, row: usize, v: T) {
+        match self {
+            Far::None => unreachable!("a forward sweep reached row {row} outside its range"),
+            Far::Direct { w, base } => w[row - *base] -= v,
+            Far::Log { log, next } => {
+                log[*next] = v;
+                *next += 1;
+            }
+        }
+    }
+}
+
+impl<T: FactorScalar> Panels<'_, T> {
+    /// Forward sweep over the supernodes `sups` in order; `own` holds the rows from `own0` on
+    /// (every column of `sups` among them), the rows past `own` go to `far`.
+    fn forward(
+        &self,
+        sups: std::ops::Range<usize>,
+        own: &mut [T],
+        own0: usize,
+        far: &mut Far<'_, T>,
+        tmp: &mut [T],
+    ) {
+        let end = own0 + own.len();
+        for s in sups {
             let (b, e) = (self.sup_ptr[s], self.sup_ptr[s + 1]);
             let nsz = e - b;
             let pat = &self.pattern[self.pat_ptr[s]..self.pat_ptr[s + 1]];
@@ -632,7 +773,7 @@ impl<T: FactorScalar> Multifrontal<T> {
             let (l11, l21) = l.split_at_row(nsz);
             let (y, z) = tmp[..m].split_at_mut(nsz);
             for t in 0..nsz {
-                y[t] = w[b + self.piv[b + t]];
+                y[t] = own[b - own0 + self.piv[b + t]];
             }
             let mut yc = MatMut::from_column_major_slice_mut(y, nsz, 1);
             solve_unit_lower_triangular_in_place(l11, yc.rb_mut(), Par::Seq);
@@ -640,12 +781,31 @@ impl<T: FactorScalar> Multifrontal<T> {
                 let zc = MatMut::from_column_major_slice_mut(z, r, 1);
                 matmul(zc, Accum::Replace, l21, yc.rb(), T::of(1.0), Par::Seq);
                 for (a, &row) in pat.iter().enumerate() {
-                    w[row] -= z[a];
+                    if row < end {
+                        own[row - own0] -= z[a];
+                    } else {
+                        far.sub(row, z[a]);
+                    }
                 }
             }
-            w[b..e].copy_from_slice(y);
+            own[b - own0..e - own0].copy_from_slice(y);
         }
-        for s in (0..nsup).rev() {
+    }
+
+    /// Backward sweep over the supernodes `sups` in reverse order; `own` holds the rows from
+    /// `own0` on (every column of `sups` among them), `top` the rows from `top0` on that the
+    /// sweep reads past `own`.
+    fn backward(
+        &self,
+        sups: std::ops::Range<usize>,
+        own: &mut [T],
+        own0: usize,
+        top: &[T],
+        top0: usize,
+        tmp: &mut [T],
+    ) {
+        let end = own0 + own.len();
+        for s in sups.rev() {
             let (b, e) = (self.sup_ptr[s], self.sup_ptr[s + 1]);
             let nsz = e - b;
             let pat = &self.pattern[self.pat_ptr[s]..self.pat_ptr[s + 1]];
@@ -659,11 +819,15 @@ impl<T: FactorScalar> Multifrontal<T> {
             .split_at_row(nsz)
             .0;
             let (y, z) = tmp[..m].split_at_mut(nsz);
-            y.copy_from_slice(&w[b..e]);
+            y.copy_from_slice(&own[b - own0..e - own0]);
             let mut yc = MatMut::from_column_major_slice_mut(y, nsz, 1);
             if r > 0 {
                 for (a, &row) in pat.iter().enumerate() {
-                    z[a] = w[row];
+                    z[a] = if row < end {
+                        own[row - own0]
+                    } else {
+                        top[row - top0]
+                    };
                 }
                 let u12 = MatRef::from_column_major_slice(
                     &self.lu[self.u_off[s]..self.u_off[s] + nsz * r],
@@ -674,12 +838,91 @@ impl<T: FactorScalar> Multifrontal<T> {
                 matmul(yc.rb_mut(), Accum::Add, u12, zc, T::of(-1.0), Par::Seq);
             }
             solve_upper_triangular_in_place(l11, yc.rb_mut(), Par::Seq);
-            w[b..e].copy_from_slice(y);
+            own[b - own0..e - own0].copy_from_slice(y);
         }
-        self.front = tmp;
-        for k in 0..n {
-            rhs[self.fwd[k]] = w[k].f64();
+    }
+}
+
+/// The solve's two-subtree split (module docs, *Threads*): supernodes `0..sup_a` (columns
+/// `0..col_a`) and `sup_a..sup_b` (columns `col_a..col_b`) are two unions of disjoint subtrees of
+/// the supernodal tree, `sup_b..` the chain above them.
+#[derive(Clone, Debug)]
+struct SolveSplit {
+    sup_a: usize,
+    sup_b: usize,
+    col_a: usize,
+    col_b: usize,
+    /// Rows (≥ `col_b`) that the second subtree's forward sweep updates, in its order.
+    far_rows: Vec<usize>,
+}
+
+/// The split is used when the smaller side has at least this share of the two sides' panels.
+const SPLIT_MIN_SHARE: f64 = 0.25;
+/// … and the two sides hold at least this many panel entries (below, the join costs more than
+/// it saves).
+const SPLIT_MIN_ENTRIES: usize = 1 << 18;
+
+impl SolveSplit {
+    /// Below the root, through the chain of single children, to the first supernode with
+    /// several children (or the roots of a forest); its children's subtrees are contiguous in
+    /// postorder and are split in two groups of the most even panel sizes.
+    fn find(
+        sup_ptr: &[usize],
+        pat_ptr: &[usize],
+        pattern: &[usize],
+        children: &[Vec<usize>],
+        has_parent: &[bool],
+    ) -> Option<Self> {
+        let ns = sup_ptr.len() - 1;
+        let roots: Vec<usize> = (0..ns).filter(|&s| !has_parent[s]).collect();
+        let mut kids = if roots.len() == 1 {
+            let mut node = roots[0];
+            while children[node].len() == 1 {
+                node = children[node][0];
+            }
+            children[node].clone()
+        } else {
+            roots
+        };
+        if kids.len() < 2 {
+            return None;
         }
+        kids.sort_unstable();
+        // panel entries up to and including supernode s
+        let mut cum = vec![0usize; ns + 1];
+        for s in 0..ns {
+            let nsz = sup_ptr[s + 1] - sup_ptr[s];
+            let r = pat_ptr[s + 1] - pat_ptr[s];
+            cum[s + 1] = cum[s] + nsz * (nsz + 2 * r);
+        }
+        let last = *kids.last().expect("two kids");
+        let total = cum[last + 1];
+        let (mut best, mut best_max) = (0, usize::MAX);
+        for (j, &k) in kids[..kids.len() - 1].iter().enumerate() {
+            let a = cum[k + 1];
+            let m = a.max(total - a);
+            if m < best_max {
+                (best, best_max) = (j, m);
+            }
+        }
+        let sup_a = kids[best] + 1;
+        let sup_b = last + 1;
+        let small = total - best_max;
+        if total < SPLIT_MIN_ENTRIES || (small as f64) < SPLIT_MIN_SHARE * total as f64 {
+            return None;
+        }
+        let (col_a, col_b) = (sup_ptr[sup_a], sup_ptr[sup_b]);
+        let far_rows = (sup_a..sup_b)
+            .flat_map(|s| pattern[pat_ptr[s]..pat_ptr[s + 1]].iter().copied())
+            .filter(|&row| row >= col_b)
+            .collect();
+        Some(Self {
+            sup_a,
+            sup_b,
+            col_a,
+            col_b,
+            far_rows,
+        })
     }
 }
 
