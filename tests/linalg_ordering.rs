@@ -593,3 +593,43 @@ fn single_precision_factors_precondition_to_double_precision() {
     assert!(rep.converged && rep.iterations <= 8, "{rep:?}");
     assert!(rr < 1e-12, "relative residual {rr:e}");
 }
+
+#[test]
+fn two_thread_solve_and_product_match_one_thread_bitwise() {
+    // 10 × 10 × 8 cells: large enough for the two-subtree split of the solve (panels above
+    // `SPLIT_MIN_ENTRIES`), which the test asserts so that it cannot pass on one thread only
+    let (p, v) = tangent([10, 10, 8]);
+    for single in [false, true] {
+        let opts = FaerLuOptions {
+            ordering: LuOrdering::NestedDissection,
+            kind: LuKind::Multifrontal,
+            single,
+            ..Default::default()
+        };
+        let (mut lu1, x1) = solve(&p, &v, opts);
+        let (mut lu2, x2) = solve(&p, &v, FaerLuOptions { threads: 2, ..opts });
+        assert!(!lu1.solve_on_two_threads());
+        assert!(
+            lu2.solve_on_two_threads(),
+            "single = {single}: the supernodal tree did not split"
+        );
+        // the split replays the second subtree's updates in the one-thread order: equal bits
+        assert_eq!(x1, x2, "single = {single}: 1 and 2 threads differ");
+        // again with the log and the buffers reused, on another right-hand side
+        let b: Vec<f64> = (0..p.n()).map(|i| (i as f64 * 0.37).cos()).collect();
+        let (mut y1, mut y2) = (b.clone(), b);
+        lu1.solve_in_place(&mut y1).unwrap();
+        lu2.solve_in_place(&mut y2).unwrap();
+        assert_eq!(
+            y1, y2,
+            "single = {single}: second solve, 1 and 2 threads differ"
+        );
+    }
+    // the tangent product by rows (the Krylov policy's, with threads) against the CSC product
+    let rows = p.row_slots();
+    let x: Vec<f64> = (0..p.n()).map(|i| (i as f64 * 0.11).sin()).collect();
+    let (mut y1, mut y2) = (vec![0.0; p.n()], vec![f64::NAN; p.n()]);
+    p.mul_vec(&v, &x, &mut y1);
+    rows.mul_vec_par(&v, &x, &mut y2);
+    assert_eq!(y1, y2, "row-parallel product differs from the CSC product");
+}

@@ -442,3 +442,37 @@ fn one_and_two_threads_give_identical_outputs() {
         );
     }
 }
+
+#[test]
+fn krylov_policy_gives_identical_outputs_on_one_and_two_threads() {
+    // With `threads = 2` the Krylov policy's tangent product runs by rows in parallel and the
+    // lagged factors' solve on two subtrees (where the tree splits); both keep the one-thread
+    // order of every sum, so the run is the same bit for bit.
+    let mut csv = Vec::new();
+    for threads in [1usize, 2] {
+        let d = tmp(&format!("krylov-threads{threads}"));
+        let t = format!("solver.threads={threads}");
+        let (code, err) = run_bin(
+            &[
+                "run",
+                STATIC,
+                "--out",
+                d.to_str().unwrap(),
+                "--quiet",
+                "--set",
+                "solver.tangent=\"krylov\"",
+                "--set",
+                "solver.factor_precision=\"single\"",
+                "--set",
+                &t,
+            ],
+            threads,
+        );
+        assert_eq!(code, 0, "threads = {threads}: {err}");
+        csv.push(read(&d.join("response.csv")));
+    }
+    assert_eq!(
+        csv[0], csv[1],
+        "Krylov policy: response.csv, 1 and 2 threads"
+    );
+}

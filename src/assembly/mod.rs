@@ -9,6 +9,6 @@ pub mod slots;
 pub mod system;
 
 pub use dof_map::{DofConstraint, DofMap, DofMapBuilder};
-pub use pattern::SparsityPattern;
+pub use pattern::{RowSlots, SparsityPattern};
 pub use slots::{NO_SLOT, TetAssembly, TieSlot};
 pub use system::{ElementAccess, Residual, ResidualScratch, System};

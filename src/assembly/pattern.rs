@@ -190,6 +190,25 @@ impl SparsityPattern {
         }
     }
 
+    /// The row-wise view with the CSC value slot of every entry, for [`RowSlots::mul_vec_par`].
+    pub fn row_slots(&self) -> RowSlots {
+        let (row_ptr, cols) = self.rows();
+        let mut next = row_ptr.clone();
+        let mut slots = vec![0usize; self.nnz()];
+        for j in 0..self.n {
+            for k in self.col_ptr[j]..self.col_ptr[j + 1] {
+                let r = self.row_idx[k];
+                slots[next[r]] = k;
+                next[r] += 1;
+            }
+        }
+        RowSlots {
+            row_ptr,
+            cols,
+            slots,
+        }
+    }
+
     /// Dense row-major copy of a matrix with this pattern (tests and tiny problems).
     pub fn to_dense(&self, vals: &[f64]) -> Vec<Vec<f64>> {
         let mut a = vec![vec![0.0; self.n]; self.n];
@@ -199,5 +218,37 @@ impl SparsityPattern {
             }
         }
         a
+    }
+}
+
+/// A pattern read by rows: row $i$ has the columns `cols[row_ptr[i]..row_ptr[i+1]]` (increasing)
+/// and their CSC value slots `slots[…]`.
+#[derive(Clone, Debug, Default)]
+pub struct RowSlots {
+    row_ptr: Vec<usize>,
+    cols: Vec<u32>,
+    slots: Vec<usize>,
+}
+
+/// Rows per rayon task of [`RowSlots::mul_vec_par`].
+const ROW_CHUNK: usize = 256;
+
+impl RowSlots {
+    /// $y=Ax$ for the CSC values `vals`, rows in parallel on rayon's current pool. Each
+    /// $y_i=\sum_j a_{ij}x_j$ is summed from zero in increasing $j$, the order in which
+    /// [`SparsityPattern::mul_vec`] adds into $y_i$, so the result is the same bit for bit, for
+    /// any number of threads.
+    pub fn mul_vec_par(&self, vals: &[f64], x: &[f64], y: &mut [f64]) {
+        use rayon::prelude::*;
+        y.par_chunks_mut(ROW_CHUNK).enumerate().for_each(|(c, ys)| {
+            for (o, yi) in ys.iter_mut().enumerate() {
+                let i = c * ROW_CHUNK + o;
+                let mut acc = 0.0;
+                for k in self.row_ptr[i]..self.row_ptr[i + 1] {
+                    acc += vals[self.slots[k]] * x[self.cols[k] as usize];
+                }
+                *yi = acc;
+            }
+        });
     }
 }

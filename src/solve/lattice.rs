@@ -28,14 +28,18 @@
 //!   gradient on the unknowns is $T^Ta$ (plus the weights on unknowns) and in $\lambda$ $a^T\hat u$.
 //! - Commit: `Model::update_histories` (law update with the path switch) into the trial histories,
 //!   then a swap; option B's flag adoption uses `FacetLaw::with_flags_of`.
+//! - Tangent product $K_rx$ (the Krylov policy's GMRES): the CSC product, or with
+//!   [`Parallelism::Rayon`] rows in parallel on a row view of the pattern built at the first
+//!   product ([`RowSlots`]), which sums every row in the same order: the same vector bit for bit.
 
 use super::SolveError;
 use super::dissipation::{EnergyIncrement, tet_energy_increment};
 use super::problem::{DeterminantSign, FactorWork, Measures, StaticProblem};
-use crate::assembly::{Residual, ResidualScratch, System};
+use crate::assembly::{Residual, ResidualScratch, RowSlots, System};
 use crate::jacobian::{JacobianBackend, JacobianError};
 use crate::linalg::{AnySolver, DenseLu, FactorCounts, FaerLu, LinearSolveError, LinearSolver};
 use crate::material::{FacetLaw, FacetStrain};
+use crate::model::Parallelism;
 use crate::scalar::re;
 use nalgebra::SVector;
 use num_dual::{Derivative, Dual64, DualSVec64};
@@ -151,6 +155,8 @@ pub struct LatticeProblem<L: FacetLaw, B: JacobianBackend<System<L>>, S: LinearS
     dual_full: Vec<DualSVec64<2>>,
     /// Gradient of the local path measure on the unknowns and in λ.
     local: Option<(Vec<f64>, f64)>,
+    /// The tangent's pattern by rows, for the parallel product (built at its first use).
+    rows: Option<RowSlots>,
 }
 
 impl<L, B, S> LatticeProblem<L, B, S>
@@ -207,6 +213,7 @@ where
             dual_r: vec![DualSVec64::from_re(0.0); n],
             dual_full: vec![DualSVec64::from_re(0.0); nf],
             local: None,
+            rows: None,
             values: vec![0.0; sys.pattern().nnz()],
             trial: committed.clone(),
             committed,
@@ -401,7 +408,13 @@ where
                 reason: format!("tangent_mul: vectors must have {n} entries"),
             });
         }
-        self.sys.pattern().mul_vec(&self.values, x, y);
+        if self.sys.parallelism() == Parallelism::Rayon {
+            let pattern = self.sys.pattern();
+            let rows = self.rows.get_or_insert_with(|| pattern.row_slots());
+            rows.mul_vec_par(&self.values, x, y);
+        } else {
+            self.sys.pattern().mul_vec(&self.values, x, y);
+        }
         Ok(())
     }
 
