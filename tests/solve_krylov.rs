@@ -218,11 +218,12 @@ fn cost_rule_reaches_the_same_equilibria_and_prices_refactorizations() {
     // The displacement-control set-up above (24 fixed steps deep into the nonlinear range, tight
     // tolerances), under the Krylov policy with the iteration rule and with the cost rule at a
     // cheap (c_eq = 0.5) and an expensive (c_eq = 200) factorization.
-    let run = |refactor: KrylovRefactor, worth: f64| {
+    let run_with = |refactor: KrylovRefactor, worth: f64, slow_ratio: f64| {
         let inner = tension_block([4, 4, 4], [25.0; 3], 11, talk_law(None));
         let n = inner.n_unknowns();
         let k = KrylovOptions {
             refactor,
+            slow_ratio,
             ..Default::default()
         };
         let mut p = Priced {
@@ -231,6 +232,7 @@ fn cost_rule_reaches_the_same_equilibria_and_prices_refactorizations() {
         };
         pull_in_fixed_steps(&mut p, TangentPolicy::Krylov(k))
     };
+    let run = |refactor, worth| run_with(refactor, worth, KrylovOptions::default().slow_ratio);
     let (it, rit) = run(KrylovRefactor::Iterations, 0.0);
     let (cheap, rcheap) = run(KrylovRefactor::Cost, 0.5);
     let (dear, rdear) = run(KrylovRefactor::Cost, 200.0);
@@ -259,6 +261,25 @@ fn cost_rule_reaches_the_same_equilibria_and_prices_refactorizations() {
     );
     assert_eq!(dear.times.factorizations, it.times.factorizations);
     assert_eq!(dear.times.krylov_iterations, it.times.krylov_iterations);
+    // Every contraction "poor" (slow_ratio 1e-9): the iteration rule then refactorizes at every
+    // assembly after a first iteration; the cost rule ignores the contraction (the GMRES step is
+    // the exact tangent's whatever the factors), so its run is the one above, count for count.
+    let (it_slow, rit_slow) = run_with(KrylovRefactor::Iterations, 0.0, 1e-9);
+    let (dear_slow, rdear_slow) = run_with(KrylovRefactor::Cost, 200.0, 1e-9);
+    eprintln!(
+        "slow_ratio 1e-9: iterations rule {} fact, cost 200 {} fact",
+        it_slow.times.factorizations, dear_slow.times.factorizations
+    );
+    same_equilibria(&rit, &rit_slow, peak);
+    same_equilibria(&rit, &rdear_slow, peak);
+    assert!(
+        it_slow.times.factorizations > it.times.factorizations,
+        "the contraction trigger did not fire: {} vs {}",
+        it_slow.times.factorizations,
+        it.times.factorizations
+    );
+    assert_eq!(dear_slow.times.factorizations, dear.times.factorizations);
+    assert_eq!(dear_slow.times.krylov_iterations, dear.times.krylov_iterations);
 }
 
 #[test]

@@ -418,8 +418,9 @@ pub struct SolverTable {
     /// Variant of `faer_lu` (default multifrontal).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lu: Option<LuKindName>,
-    /// Threads of the numeric factorization and of the facet loops (residual, explicit passes;
-    /// their results do not depend on it). Default 1.
+    /// Threads of the numeric factorization, of the facet loops (residual, explicit passes), and
+    /// of the Krylov policy's tangent products and multifrontal solves (two subtrees at once);
+    /// the results do not depend on it. Default 1.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub threads: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]

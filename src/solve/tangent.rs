@@ -18,7 +18,7 @@
 //!   lagged factors no longer approximate the tangent: the new factorization serves this solve
 //!   and the following ones), or, at the next assembly, (c) a GMRES solve needed more than half
 //!   of `max_iterations`, or (d) the Newton contraction is poor,
-//!   $\|R_i\|/\|R_{i-1}\|>$ `slow_ratio`. Because the Newton step is that of the
+//!   $\|R_i\|/\|R_{i-1}\|>$ `slow_ratio` (the `Iterations` rule only, see below). Because the Newton step is that of the
 //!   exact tangent up to the relative residual `tolerance`, the iterates stay close to full
 //!   Newton's (the forcing term $\eta=$ `tolerance` caps the per-iteration gain at $1/\eta$), and the
 //!   converged state satisfies the same residual test: the same equilibrium to the Newton
@@ -47,8 +47,15 @@
 //! $(c_{eq}+\sum_{i\le j}k_i)/j$ (the renewal rule: the cycle that minimizes the average cost per
 //! solve when the counts rise after each factorization), and also, as `Iterations` does, when
 //! $k_j>m/2$ (the next solve would likely exceed the cap and waste $m$ iterations before its
-//! factorization). A solve that does not converge in $m$ iterations refactorizes at once, and a
-//! poor Newton contraction does at the next assembly (`slow_ratio`). With the cost rule $m$
+//! factorization). A solve that does not converge in $m$ iterations refactorizes at once. A poor
+//! Newton contraction does *not* ask for a factorization under this rule, unlike under
+//! `Iterations`: every GMRES solve meets the forcing tolerance on the exact tangent, so the
+//! Newton step is the same whatever factors precondition it, and a poor contraction is the
+//! nonlinearity's (facets entering their transitions), which a new factorization does not
+//! change; it would only pay through cheaper solves, which the renewal rule already weighs. (With
+//! the trigger, increment 4 of the D = 270 mm notched beam of `examples/increment_scaling.rs`,
+//! about 50k nodes, took 16 factorizations over its attempts and 25 of the run's first 33
+//! minutes.) With the cost rule $m$
 //! defaults to [`COST_RULE_RESTART`] (30) instead of 10, so that a dear factorization is kept
 //! through solves of up to 15 iterations. The decision uses counts only, never clocks, so a run
 //! is the same on every machine. Where the problem has no counts ([`StaticProblem::factor_work`]
@@ -101,7 +108,8 @@ pub struct KrylovOptions {
     pub max_iterations: usize,
     /// Relative residual $\|b-K_Tx\|_2/\|b\|_2$ of each linear solve (the forcing term).
     pub tolerance: f64,
-    /// Refactorize at the next assembly when $\|R_i\|/\|R_{i-1}\|$ exceeds this.
+    /// Refactorize at the next assembly when $\|R_i\|/\|R_{i-1}\|$ exceeds this (the
+    /// `Iterations` rule, and the cost rule without counts; module docs).
     pub slow_ratio: f64,
     /// When the lagged factors are replaced (module docs, *When to refactorize*).
     pub refactor: KrylovRefactor,
@@ -326,7 +334,10 @@ impl Tangent {
     /// [`TangentPolicy::refresh`]); with the Krylov policy a poor contraction also asks for a
     /// factorization at that refresh.
     pub fn wants_refresh(&mut self, r: f64, r_prev: Option<f64>) -> bool {
+        // not under the cost rule with counts (`equivalent`): the step is the exact tangent's
+        // whatever the factors are (module docs, *When to refactorize*)
         if let TangentPolicy::Krylov(k) = self.policy
+            && self.equivalent.is_none()
             && r_prev.is_some_and(|p| p > 0.0 && r / p > k.slow_ratio)
         {
             self.force = true;
