@@ -279,7 +279,10 @@ fn cost_rule_reaches_the_same_equilibria_and_prices_refactorizations() {
         it.times.factorizations
     );
     assert_eq!(dear_slow.times.factorizations, dear.times.factorizations);
-    assert_eq!(dear_slow.times.krylov_iterations, dear.times.krylov_iterations);
+    assert_eq!(
+        dear_slow.times.krylov_iterations,
+        dear.times.krylov_iterations
+    );
 }
 
 #[test]
