@@ -131,6 +131,61 @@ fn talk_pure_tension_dissipates_g_t_with_and_without_snap_back_guard() {
 }
 
 #[test]
+fn snap_back_guard_factor_bounds_the_softening_modulus_and_keeps_g_t() {
+    // Three-point-bending set with G_t lowered so that l_t = 2 mm, element 6 mm: guarded for every
+    // χ. The guard gives K_t = 2E/(1/χ − 1) and σ_t √(χ l_t/l_e), exactly; the energy to separation
+    // stays G_t (tolerance as in the test above).
+    let mut p = TalkParams::builtin("three_point_bending").unwrap();
+    p.g_t = p.sigma_t * p.sigma_t * 2.0 / (2.0 * p.e0);
+    let le = 6.0;
+    for chi in [0.2, 0.5, 0.99] {
+        let law = Talk::new(
+            p,
+            TalkOptions {
+                snap_back_chi: chi,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let c = law.prepare(&geom(le)).unwrap();
+        assert!(c.brittle_t, "chi {chi}");
+        let k = 2.0 * p.e0 / (1.0 / chi - 1.0);
+        assert!((c.k_t - k).abs() <= 1e-12 * k, "chi {chi}: K_t {}", c.k_t);
+        let s = p.sigma_t * (chi * 2.0 / le).sqrt();
+        assert!(
+            (c.sigma_t - s).abs() <= 1e-12 * s,
+            "chi {chi}: sigma_t {}",
+            c.sigma_t
+        );
+        let (d, residual) = dissipated_to_separation(
+            &law,
+            le,
+            [1.0, 0.0, 0.0],
+            c.sigma_t / p.e0,
+            c.sigma_t / c.k_t,
+        );
+        assert!(residual < 1e-10, "chi {chi}: not separated ({residual})");
+        assert!(
+            (d - p.g_t).abs() < 5e-3 * p.g_t,
+            "chi {chi}: {d} vs {}",
+            p.g_t
+        );
+    }
+    // Outside (0, 1) the option is refused by name.
+    for chi in [0.0, 1.0, -0.5, f64::NAN] {
+        let err = Talk::new(
+            p,
+            TalkOptions {
+                snap_back_chi: chi,
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("snap_back_chi"), "{err}");
+    }
+}
+
+#[test]
 fn talk_pure_shear_dissipates_g_s_with_and_without_snap_back_guard() {
     // unconfined compression set: l_s = 10.6 mm; l_e = 5 (regular) and 20 (guard)
     for (le, brittle) in [(5.0, false), (20.0, true)] {
@@ -596,6 +651,18 @@ transition_width = 0.1"#,
             .to_string()
             .contains("transition_width")
     );
+    for (law, chi) in [
+        ("cusatis2011\"\nparams = \"chrono_benchmark", "0.5"),
+        ("talk\"\nparams = \"biaxial", "1.0"),
+    ] {
+        let bad: MaterialSpec =
+            toml::from_str(&format!("law = \"{law}\"\nsnap_back_chi = {chi}")).unwrap();
+        let e = bad.resolve().unwrap_err().to_string();
+        assert!(e.contains("snap_back_chi"), "{e}");
+    }
+    let mild: MaterialSpec =
+        toml::from_str("law = \"talk\"\nparams = \"biaxial\"\nsnap_back_chi = 0.25").unwrap();
+    assert!(mild.resolve().is_ok());
     let bad: MaterialSpec = toml::from_str(
         r#"law = "talk"
 params = "biaxial"

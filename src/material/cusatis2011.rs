@@ -95,7 +95,7 @@ use super::effective::{
 };
 use super::effects::{On, Toggle};
 use super::params::{CusatisParams, GuardShear};
-use super::regularize::{check_length, snap_back_guard};
+use super::regularize::{SNAP_BACK_CHI, check_length, snap_back_guard};
 use super::{FacetGeom, FacetLaw, FacetStrain, Update};
 use crate::error::MaterialError;
 use crate::scalar::{Scalar, lift, max_re, min_re, re, zero};
@@ -298,7 +298,8 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> FacetLaw for Cusatis2011<Fr, Co, Fc> {
     fn prepare(&self, geom: &FacetGeom) -> Result<CusatisConsts, MaterialError> {
         let le = check_length(geom.length)?;
         let p = &self.params;
-        let (sigma_t, h_t, brittle) = snap_back_guard(le, p.l_t, 2.0 * p.e0, p.sigma_t);
+        let (sigma_t, h_t, brittle) =
+            snap_back_guard(le, p.l_t, 2.0 * p.e0, p.sigma_t, SNAP_BACK_CHI);
         let sigma_s = p.sigma_s_over_sigma_t
             * match p.guard_shear {
                 GuardShear::Unscaled => p.sigma_t,

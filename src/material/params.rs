@@ -333,6 +333,15 @@ pub struct TalkOptions {
     /// When a limit-path facet may unload (default: at converged points, the talk's rule).
     #[serde(default)]
     pub limit_unloading: LimitUnloading,
+    /// Snap-back guard factor χ in (0, 1) (default 0.99): facets with $l_e\ge\chi l_t$ (or
+    /// $\chi l_s$) soften with $2E/(1/\chi-1)$ and a strength lowered to keep $G$
+    /// ([`crate::material::regularize`]).
+    #[serde(default = "default_chi")]
+    pub snap_back_chi: f64,
+}
+
+fn default_chi() -> f64 {
+    super::regularize::SNAP_BACK_CHI
 }
 
 impl Default for TalkOptions {
@@ -341,6 +350,7 @@ impl Default for TalkOptions {
             transition_width: 0.1,
             volumetric_strain: VolumetricStrain::default(),
             limit_unloading: LimitUnloading::default(),
+            snap_back_chi: default_chi(),
         }
     }
 }
@@ -352,6 +362,12 @@ impl TalkOptions {
             self.transition_width,
             (0.0..1.0).contains(&self.transition_width),
             "must be in [0, 1)",
+        )?;
+        check(
+            "snap_back_chi",
+            self.snap_back_chi,
+            self.snap_back_chi > 0.0 && self.snap_back_chi < 1.0,
+            "must be in (0, 1): the guard's softening modulus 2E/(1/chi - 1) is finite and positive only there",
         )
     }
 }

@@ -10,6 +10,7 @@
 //! effects = ["fracture", "compression", "friction"]   # optional; default: all
 //! transition_width = 0.1            # optional, talk only (spec §4.2 β)
 //! limit_unloading = "commit"        # optional, talk only: "commit" (§4.3) | "iterations"
+//! snap_back_chi = 0.99              # optional, talk only: snap-back guard factor χ in (0, 1)
 //! ```
 //!
 //! [`MaterialSpec::resolve`] validates it into a [`LawSpec`], and [`LawSpec::visit`] calls a
@@ -77,6 +78,8 @@ pub struct MaterialSpec {
     pub transition_width: Option<f64>,
     #[serde(default)]
     pub limit_unloading: Option<LimitUnloading>,
+    #[serde(default)]
+    pub snap_back_chi: Option<f64>,
 }
 
 impl MaterialSpec {
@@ -97,6 +100,11 @@ impl MaterialSpec {
                 "limit_unloading",
                 self.limit_unloading.is_some(),
                 "path flags",
+            ),
+            (
+                "snap_back_chi",
+                self.snap_back_chi.is_some(),
+                "a per-scene snap-back guard factor",
             ),
         ];
         if self.law != LawName::Talk
@@ -122,6 +130,9 @@ impl MaterialSpec {
                 }
                 if let Some(u) = self.limit_unloading {
                     options.limit_unloading = u;
+                }
+                if let Some(chi) = self.snap_back_chi {
+                    options.snap_back_chi = chi;
                 }
                 LawSpec::talk(params, effects, options)
             }

@@ -803,9 +803,10 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> FacetLaw for TalkLaw<Fr, Co, Fc> {
     fn prepare(&self, geom: &FacetGeom) -> Result<TalkConsts, MaterialError> {
         let le = check_length(geom.length)?;
         let p = &self.params;
-        let (sigma_t, k_t, brittle_t) = snap_back_guard(le, p.l_t(), 2.0 * self.e, p.sigma_t);
+        let chi = self.options.snap_back_chi;
+        let (sigma_t, k_t, brittle_t) = snap_back_guard(le, p.l_t(), 2.0 * self.e, p.sigma_t, chi);
         let (sigma_s, k_s, brittle_s) =
-            snap_back_guard(le, p.l_s(), 2.0 * self.alpha * self.e, p.sigma_s());
+            snap_back_guard(le, p.l_s(), 2.0 * self.alpha * self.e, p.sigma_s(), chi);
         let ellipse = Ellipse::new(sigma_t, sigma_s, self.sigma_c, self.alpha);
         let ks_a = k_s / self.alpha;
         let beta = self.options.transition_width;

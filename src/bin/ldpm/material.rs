@@ -90,6 +90,7 @@ pub fn run(args: &MaterialArgs) -> Result<()> {
         effects: args.effects.clone(),
         transition_width: args.transition_width,
         limit_unloading: None,
+        snap_back_chi: None,
     };
     let law_spec = spec
         .resolve()
