@@ -62,7 +62,10 @@
 //!   $\Delta l$ carried over between such steps). The same reloading step is the second variant after a
 //!   failed dissipation attempt — the mechanism being traced may have less energy left than
 //!   $\Delta\tau$. The first reloading step after a dissipation-controlled increment takes the
-//!   loading sign; later ones in a row take the sign rule, so that they pass the limit point where
+//!   loading sign, and is rejected ([`Failure::Reversal`]) if it converges with the load falling:
+//!   the corrector then found the sphere's other intersection with the path, the elastic
+//!   unloading branch (on the brittle beam with guard factor 0.25 that step went from 30.1 to
+//!   22.5 N with $\Delta D<0$, and every later step unloaded); later ones in a row take the sign rule, so that they pass the limit point where
 //!   the next facets reach their strength (on the transition curve the load peaks before any flag
 //!   switches, with no dissipation to control yet). A reloading step that dissipates more than
 //!   `jump` times the last $\Delta\tau$ snapped through a branch and is rejected before its commit
@@ -80,8 +83,9 @@
 //! | case | test | result |
 //! |---|---|---|
 //! | 216-node tension block, talk law, dissipation control | `tests/solve_dissipation.rs` `tension_block_under_dissipation_control_dissipates_in_every_increment` | converges to 5 % of the peak (135 increments, no cut-back); $\Delta D>0$ in every increment after the switch; no load step above 10 % of the peak |
-//! | brittle notched beam ($l_e\ge l_t$ everywhere), dissipation control | same file, `brittle_notched_beam_dissipation_control_reaches_the_tail` (ignored) | fails: traces the first snap-backs to the peak (45.5 N), then dissipation-controlled increments converge onto the elastic unloading branch (45 → 15 N with the crack mouth closing, facets reversing on their limit paths balancing $\Delta D$; see [`super::dissipation`]), reload, and repeat until one lands at zero load |
-//! | brittle notched beam, CMOD control | same file, `brittle_notched_beam_cmod_control_reaches_the_tail` (ignored) | fails: [`SolveError::NotConverged`] ([`Failure::Diverged`]) just past the peak |
+//! | brittle notched beam ($l_e\ge l_t$ everywhere), guard factor $\chi=0.2$ (softening modulus $E/2$), dissipation control | same file, `brittle_notched_beam_dissipation_control_reaches_the_tail` | converges to < 10 % of the peak (72 increments, no failed attempt); $\Delta D>0$ and the CMOD growing in every increment from the switch on |
+//! | the same, CMOD control | same file, `brittle_notched_beam_cmod_control_reaches_the_tail` | converges to < 10 % of the peak (57 increments) |
+//! | the same beam with the default guard ($\chi=0.99$, $198E$), dissipation or CMOD control | same file, `…_with_the_default_guard_reaches_the_tail` (both ignored) | fails: dissipation control traces the first snap-backs to the peak (45.5 N), then converges onto the elastic unloading branch or crawls; CMOD control diverges just past the peak (docs/hard-cases.md) |
 //! | brittle notched beam, all-DOF arc-length | `tests/solve_lattice.rs` `notched_beam_with_brittle_facets_converges_through_the_peak` | converges to 70 % of the peak |
 //!
 //! Nothing is allocated per iteration: all work vectors are sized in [`Stepper::prepare`].
@@ -885,7 +889,10 @@ impl ArcLength {
                     st.last_dlambda,
                     self.dlam,
                 )));
-        if reversed {
+        // A reloading step taken with the loading sign must load: converged onto the other
+        // intersection of the sphere with the path (the elastic unloading branch), it did not.
+        let unloaded = forced && self.dlam * st.lambda.signum() < 0.0;
+        if reversed || unloaded {
             return Err(SolveError::NotConverged {
                 increment: k,
                 iterations,
