@@ -66,13 +66,19 @@ impl<L: FacetLaw> Observer<Problem<L>> for Path {
     }
 }
 
+/// The snap-back guard factor that bounds every facet's softening modulus by $2E/(1/\chi-1)=E/2$
+/// (the default 0.99 gives 198 E: a nearly vertical drop).
+const MILD_GUARD: f64 = 0.2;
+
 fn brittle_beam_run(
     constraint: PathConstraint,
     limit_unloading: LimitUnloading,
+    snap_back_chi: f64,
     max_increments: usize,
 ) -> (RunReport, Vec<(f64, f64, Option<f64>)>) {
     let options = TalkOptions {
         limit_unloading,
+        snap_back_chi,
         ..Default::default()
     };
     let (mut p, uz) = notched_beam(5, talk_law_with(Some(brittle_g_t()), options));
@@ -102,7 +108,7 @@ fn brittle_beam_run(
     })
     .run(&mut p, &mut al, &mut st, &mut [&mut path]);
     eprintln!(
-        "{constraint:?}, {limit_unloading:?}: {:?}, {} increments, {} iterations, {} cut-backs, {} failed attempts, peak {:.2} N, {:.2} s",
+        "{constraint:?}, {limit_unloading:?}, chi {snap_back_chi}: {:?}, {} increments, {} iterations, {} cut-backs, {} failed attempts, peak {:.2} N, {:.2} s",
         rep.stop,
         rep.increments,
         rep.iterations,
@@ -132,6 +138,31 @@ fn assert_continuous_after_cracking(pts: &[(f64, f64, Option<f64>)], peak: f64) 
     }
 }
 
+/// Every increment from the first that dissipates on has $\Delta D>0$ (no elastic unloading step,
+/// no healing) and, with `opening`, opens the crack mouth (CMOD non-decreasing, to the rounding of
+/// the solve: 1e-9 of the CMOD, far below the 1e-5 by which an unloading step closes it).
+fn assert_dissipating(pts: &[(f64, f64, Option<f64>)], opening: bool) {
+    let first = pts
+        .iter()
+        .position(|p| p.2.is_some_and(|d| d > 1e-12))
+        .expect("nothing dissipated");
+    for (i, w) in pts[first..].windows(2).enumerate() {
+        assert!(
+            w[1].2.is_some_and(|d| d > 0.0),
+            "increment {} dissipates nothing: {:?}",
+            first + i + 2,
+            w[1]
+        );
+        assert!(
+            !opening || w[1].1 >= w[0].1 - 1e-9 * w[0].1.abs(),
+            "increment {} closes the crack mouth: {:?} -> {:?}",
+            first + i + 2,
+            w[0],
+            w[1]
+        );
+    }
+}
+
 /// The dissipation constraint with reloading steps rejected once they dissipate more than 1.5
 /// times the last $\Delta\tau$ (the default is 10).
 fn tight_jump() -> PathConstraint {
@@ -143,41 +174,117 @@ fn tight_jump() -> PathConstraint {
     }
 }
 
-/// The target of the dissipation constraint: the brittle beam to < 10 % of the peak with positive
-/// dissipation in every increment and a continuous load–CMOD curve (no increment moves the load by
-/// more than 10 % of the peak: a brittle facet's snap-back traced, not jumped over). Run with the
-/// settings that get furthest: limit-path facets unloading inside the iterations (no healing
-/// equilibria) and reloading steps rejected above 1.5 Δτ. Not reached yet: the dissipation is in
-/// increments 7–14 (to 45.5 N); after that every dissipation attempt is rejected or fails, the
-/// accepted reloading steps dissipate next to nothing (|ΔD| ≤ 3e-5 N·mm, often negative), the
-/// load creeps to 45.74 N, and from increment 37 the crack mouth closes while the load falls:
-/// elastic unloading to 2.6 N, where the load drop ends the run (docs/hard-cases.md, "What the
-/// brittle beam shows"). With the talk's rule
-/// (healing inside the iterations) and the default jump the same happens at increment 14, from
-/// the peak (45.5 → 15.6 N in one increment).
+/// The target of the dissipation constraint: the brittle beam (every element longer than
+/// $l_t=2$ mm, every facet under the snap-back guard) to < 10 % of the peak, with positive
+/// dissipation in every increment, the crack mouth opening in every increment and a continuous
+/// load–CMOD curve (no increment moves the load by 10 % of the peak or more: a brittle facet's
+/// snap-back traced, not jumped over). With the guard factor 0.2 (softening modulus E/2 in every
+/// facet) and the default options (the talk's path switch, `jump` 10): measured 72 increments,
+/// no failed attempt, peak 30.0 N, the load down to 2.8 N with the CMOD growing from 3.0e-4 to
+/// 4.6e-3 mm. With the default guard (0.99, 198 E) it does not get there: the ignored test below.
 #[test]
-#[ignore = "known failing: the brittle beam does not reach 10 % of the peak continuously yet"]
 fn brittle_notched_beam_dissipation_control_reaches_the_tail() {
-    let (rep, pts) = brittle_beam_run(tight_jump(), LimitUnloading::Iterations, 400);
+    let (rep, pts) = brittle_beam_run(
+        PathConstraint::dissipation(),
+        LimitUnloading::Commit,
+        MILD_GUARD,
+        400,
+    );
     assert!(
         matches!(rep.stop, StopReason::LoadDropped { .. }),
         "stopped: {:?}",
         rep.stop
     );
-    let peak = rep.peak_load;
-    assert_continuous_after_cracking(&pts, peak);
-    assert!(
-        pts.iter()
-            .all(|p| p.2.is_some_and(|d| d > 0.0) || p.0 < peak)
-    );
+    assert_continuous_after_cracking(&pts, rep.peak_load);
+    assert_dissipating(&pts, true);
 }
 
-/// The local (CMOD) constraint on the brittle beam: not through the snap-backs yet either (the
-/// corrector diverges just past the peak, where a facet away from the mouth breaks).
+/// A reloading step after a dissipation-controlled stretch takes the loading sign; when its
+/// corrector lands on the sphere's other intersection with the path — the elastic unloading
+/// branch, the load falling — it is rejected and cut back. Guard factor 0.25 (softening modulus
+/// 2E/3), in-iteration unloading and `jump` 1.5: at increment 13 a dissipation attempt fails, and
+/// without the rejection its reloading fallback unloaded from 30.1 to 22.5 N (ΔD < 0), after
+/// which every step unloaded elastically to the load drop (measured). With it the run goes on
+/// dissipating to below 10 % of the peak (60 increments, 12 failed attempts, measured); the crack
+/// mouth closes slightly in a few of them (by 2e-4 of its opening at increment 20, while other
+/// facets crack), so only the dissipation is asserted here.
 #[test]
-#[ignore = "known failing: CMOD control diverges past the peak of the brittle beam"]
+fn brittle_beam_reloading_step_that_unloads_is_rejected() {
+    let (rep, pts) = brittle_beam_run(tight_jump(), LimitUnloading::Iterations, 0.25, 400);
+    assert!(
+        matches!(rep.stop, StopReason::LoadDropped { .. }),
+        "stopped: {:?}",
+        rep.stop
+    );
+    assert_dissipating(&pts, false);
+}
+
+/// The same beam with the default guard (χ = 0.99: every facet softens with 198 E, a nearly
+/// vertical drop). Run with the settings that get furthest: in-iteration unloading and reloading
+/// steps rejected above 1.5 Δτ. Not reached: the dissipation is in increments 7–14 (to 45.5 N);
+/// after that every dissipation attempt is rejected or fails, the accepted reloading steps
+/// dissipate next to nothing (|ΔD| ≤ 3e-5 N·mm, often negative), the load creeps to 45.74 N, and
+/// from increment 37 the crack mouth closes while the load falls: elastic unloading to 2.6 N,
+/// where the load drop ends the run (docs/hard-cases.md, "What the brittle beam shows"). The
+/// guard factors in between behave erratically (docs/hard-cases.md, the χ scan).
+#[test]
+#[ignore = "known failing: with the default snap-back guard the brittle beam does not reach 10 % of the peak continuously"]
+fn brittle_notched_beam_with_the_default_guard_reaches_the_tail() {
+    let (rep, pts) = brittle_beam_run(
+        tight_jump(),
+        LimitUnloading::Iterations,
+        ldpm::material::regularize::SNAP_BACK_CHI,
+        400,
+    );
+    assert!(
+        matches!(rep.stop, StopReason::LoadDropped { .. }),
+        "stopped: {:?}",
+        rep.stop
+    );
+    assert_continuous_after_cracking(&pts, rep.peak_load);
+    assert_dissipating(&pts, true);
+}
+
+/// The local (CMOD) constraint on the brittle beam with the mild guard: to below 10 % of the peak
+/// (measured: 57 increments, one failed attempt, peak 29.9 N); from the peak on the load–CMOD
+/// curve is continuous (load steps below 10 % of the peak) and the mouth opens in every increment
+/// (the constraint's own step is a CMOD increment; before the peak its steps move the load by up
+/// to 5.4 N).
+#[test]
 fn brittle_notched_beam_cmod_control_reaches_the_tail() {
-    let (rep, _pts) = brittle_beam_run(PathConstraint::Local, LimitUnloading::Commit, 400);
+    let (rep, pts) = brittle_beam_run(
+        PathConstraint::Local,
+        LimitUnloading::Commit,
+        MILD_GUARD,
+        400,
+    );
+    assert!(
+        matches!(rep.stop, StopReason::LoadDropped { .. }),
+        "stopped: {:?}",
+        rep.stop
+    );
+    let first = pts.iter().position(|p| p.0 == rep.peak_load).unwrap();
+    for w in pts[first..].windows(2) {
+        assert!(
+            (w[1].0 - w[0].0).abs() < 0.1 * rep.peak_load && w[1].1 > w[0].1,
+            "jump or closing {:?} -> {:?}",
+            w[0],
+            w[1]
+        );
+    }
+}
+
+/// CMOD control with the default guard: not through the snap-backs (the corrector diverges just
+/// past the peak, where a facet away from the mouth breaks).
+#[test]
+#[ignore = "known failing: CMOD control diverges past the peak of the brittle beam with the default guard"]
+fn brittle_notched_beam_cmod_control_with_the_default_guard_reaches_the_tail() {
+    let (rep, _pts) = brittle_beam_run(
+        PathConstraint::Local,
+        LimitUnloading::Commit,
+        ldpm::material::regularize::SNAP_BACK_CHI,
+        400,
+    );
     assert!(
         matches!(rep.stop, StopReason::LoadDropped { .. }),
         "stopped: {:?}",
