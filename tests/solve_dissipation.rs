@@ -138,6 +138,15 @@ fn assert_continuous_after_cracking(pts: &[(f64, f64, Option<f64>)], peak: f64) 
     }
 }
 
+/// The run ended by its load-drop termination (not by a failure or the increment cap).
+fn assert_load_dropped(rep: &RunReport) {
+    assert!(
+        matches!(rep.stop, StopReason::LoadDropped { .. }),
+        "stopped: {:?}",
+        rep.stop
+    );
+}
+
 /// Every increment from the first that dissipates on has $\Delta D>0$ (no elastic unloading step,
 /// no healing) and, with `opening`, opens the crack mouth (CMOD non-decreasing, to the rounding of
 /// the solve: 1e-9 of the CMOD, far below the 1e-5 by which an unloading step closes it).
@@ -190,11 +199,7 @@ fn brittle_notched_beam_dissipation_control_reaches_the_tail() {
         MILD_GUARD,
         400,
     );
-    assert!(
-        matches!(rep.stop, StopReason::LoadDropped { .. }),
-        "stopped: {:?}",
-        rep.stop
-    );
+    assert_load_dropped(&rep);
     assert_continuous_after_cracking(&pts, rep.peak_load);
     assert_dissipating(&pts, true);
 }
@@ -211,11 +216,7 @@ fn brittle_notched_beam_dissipation_control_reaches_the_tail() {
 #[test]
 fn brittle_beam_reloading_step_that_unloads_is_rejected() {
     let (rep, pts) = brittle_beam_run(tight_jump(), LimitUnloading::Iterations, 0.25, 400);
-    assert!(
-        matches!(rep.stop, StopReason::LoadDropped { .. }),
-        "stopped: {:?}",
-        rep.stop
-    );
+    assert_load_dropped(&rep);
     assert_dissipating(&pts, false);
 }
 
@@ -236,11 +237,7 @@ fn brittle_notched_beam_with_the_default_guard_reaches_the_tail() {
         ldpm::material::regularize::SNAP_BACK_CHI,
         400,
     );
-    assert!(
-        matches!(rep.stop, StopReason::LoadDropped { .. }),
-        "stopped: {:?}",
-        rep.stop
-    );
+    assert_load_dropped(&rep);
     assert_continuous_after_cracking(&pts, rep.peak_load);
     assert_dissipating(&pts, true);
 }
@@ -258,11 +255,7 @@ fn brittle_notched_beam_cmod_control_reaches_the_tail() {
         MILD_GUARD,
         400,
     );
-    assert!(
-        matches!(rep.stop, StopReason::LoadDropped { .. }),
-        "stopped: {:?}",
-        rep.stop
-    );
+    assert_load_dropped(&rep);
     let first = pts.iter().position(|p| p.0 == rep.peak_load).unwrap();
     for w in pts[first..].windows(2) {
         assert!(
@@ -285,11 +278,7 @@ fn brittle_notched_beam_cmod_control_with_the_default_guard_reaches_the_tail() {
         ldpm::material::regularize::SNAP_BACK_CHI,
         400,
     );
-    assert!(
-        matches!(rep.stop, StopReason::LoadDropped { .. }),
-        "stopped: {:?}",
-        rep.stop
-    );
+    assert_load_dropped(&rep);
 }
 
 /// Peak-region grip displacement of the 15 mm block: H σ_t / E_0.
@@ -345,11 +334,7 @@ fn dissipation_derivatives_match_central_differences_past_the_peak() {
         ..Default::default()
     })
     .run(&mut p, &mut al, &mut st, &mut []);
-    assert!(
-        matches!(rep.stop, StopReason::LoadDropped { .. }),
-        "{:?}",
-        rep.stop
-    );
+    assert_load_dropped(&rep);
     let n = p.n_unknowns();
     // A trial increment along the last one (the softening direction).
     let du: Vec<f64> = st.last_du.iter().map(|d| 0.5 * d).collect();
@@ -419,11 +404,7 @@ fn tension_block_under_dissipation_control_dissipates_in_every_increment() {
         "tension, dissipation control: {:?}, {} increments, {} iterations, {} cut-backs, {:.2} s",
         rep.stop, rep.increments, rep.iterations, rep.cutbacks, rep.wall
     );
-    assert!(
-        matches!(rep.stop, StopReason::LoadDropped { .. }),
-        "{:?}",
-        rep.stop
-    );
+    assert_load_dropped(&rep);
     let r = &rec.records;
     // Elastic increments dissipate nothing up to rounding (1e-12 of the increment's energy scale
     // P·Δv would be ~1e-10 N·mm here; the values are ~1e-19); the first increment with a
