@@ -251,8 +251,9 @@ impl BrittleFacets {
             "{} facets ({:.1} %) soften faster than they unload (softening modulus up to {:.1} times \
              the elastic one: elements about as long as the law's l_t = 2EG_t/sigma_t^2 or \
              l_s = 2 alpha E G_s/sigma_s^2); a static stepper can stop at their local snap-backs \
-             (docs/hard-cases.md); shorter elements (a smaller d0) reduce them, stepper = \"explicit\" \
-             follows them",
+             (docs/hard-cases.md); shorter elements (a smaller d0) reduce them, [material] \
+             snap_back_chi below its default 0.99 caps every facet's softening modulus at \
+             2E/(1/chi - 1) (at a strength lowered to keep G), stepper = \"explicit\" follows them",
             self.count,
             100.0 * self.fraction,
             self.max_ratio
