@@ -70,11 +70,13 @@ impl<L: FacetLaw> Observer<Problem<L>> for Path {
 /// (the default 0.99 gives 198 E: a nearly vertical drop).
 const MILD_GUARD: f64 = 0.2;
 
+/// Increment cap of the beam runs (they take 57–73 increments, measured).
+const BEAM_MAX_INCREMENTS: usize = 400;
+
 fn brittle_beam_run(
     constraint: PathConstraint,
     limit_unloading: LimitUnloading,
     snap_back_chi: f64,
-    max_increments: usize,
 ) -> (RunReport, Vec<(f64, f64, Option<f64>)>) {
     let options = TalkOptions {
         limit_unloading,
@@ -101,7 +103,7 @@ fn brittle_beam_run(
     let rep = Driver::new(DriverOptions {
         termination: Termination {
             load_drop: Some(0.1),
-            max_increments,
+            max_increments: BEAM_MAX_INCREMENTS,
             ..Default::default()
         },
         ..Default::default()
@@ -197,7 +199,6 @@ fn brittle_notched_beam_dissipation_control_reaches_the_tail() {
         PathConstraint::dissipation(),
         LimitUnloading::Commit,
         MILD_GUARD,
-        400,
     );
     assert_load_dropped(&rep);
     assert_continuous_after_cracking(&pts, rep.peak_load);
@@ -215,7 +216,7 @@ fn brittle_notched_beam_dissipation_control_reaches_the_tail() {
 /// facets crack), so only the dissipation is asserted here.
 #[test]
 fn brittle_beam_reloading_step_that_unloads_is_rejected() {
-    let (rep, pts) = brittle_beam_run(tight_jump(), LimitUnloading::Iterations, 0.25, 400);
+    let (rep, pts) = brittle_beam_run(tight_jump(), LimitUnloading::Iterations, 0.25);
     assert_load_dropped(&rep);
     assert_dissipating(&pts, false);
 }
@@ -235,7 +236,6 @@ fn brittle_notched_beam_with_the_default_guard_reaches_the_tail() {
         tight_jump(),
         LimitUnloading::Iterations,
         ldpm::material::regularize::SNAP_BACK_CHI,
-        400,
     );
     assert_load_dropped(&rep);
     assert_continuous_after_cracking(&pts, rep.peak_load);
@@ -249,12 +249,7 @@ fn brittle_notched_beam_with_the_default_guard_reaches_the_tail() {
 /// to 5.4 N).
 #[test]
 fn brittle_notched_beam_cmod_control_reaches_the_tail() {
-    let (rep, pts) = brittle_beam_run(
-        PathConstraint::Local,
-        LimitUnloading::Commit,
-        MILD_GUARD,
-        400,
-    );
+    let (rep, pts) = brittle_beam_run(PathConstraint::Local, LimitUnloading::Commit, MILD_GUARD);
     assert_load_dropped(&rep);
     let first = pts.iter().position(|p| p.0 == rep.peak_load).unwrap();
     for w in pts[first..].windows(2) {
@@ -276,7 +271,6 @@ fn brittle_notched_beam_cmod_control_with_the_default_guard_reaches_the_tail() {
         PathConstraint::Local,
         LimitUnloading::Commit,
         ldpm::material::regularize::SNAP_BACK_CHI,
-        400,
     );
     assert_load_dropped(&rep);
 }
