@@ -633,3 +633,47 @@ fn two_thread_solve_and_product_match_one_thread_bitwise() {
     rows.mul_vec_par(&v, &x, &mut y2);
     assert_eq!(y1, y2, "row-parallel product differs from the CSC product");
 }
+
+#[test]
+fn nested_dissection_is_the_same_when_orderings_run_at_once() {
+    // METIS keeps its random generator in process-wide state: orderings computed on several
+    // threads at once must still be the one computed alone (the run's reproducibility, and
+    // every comparison in this file, rest on it)
+    let (p, _) = tangent([8, 8, 6]);
+    let alone = dof_ordering(
+        LuOrdering::NestedDissection,
+        p.n(),
+        p.col_ptr(),
+        p.row_idx(),
+    )
+    .unwrap()
+    .unwrap();
+    let p = &p;
+    let at_once: Vec<Vec<usize>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..4)
+            .map(|_| {
+                s.spawn(move || {
+                    (0..6)
+                        .map(|_| {
+                            dof_ordering(
+                                LuOrdering::NestedDissection,
+                                p.n(),
+                                p.col_ptr(),
+                                p.row_idx(),
+                            )
+                            .unwrap()
+                            .unwrap()
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap())
+            .collect()
+    });
+    for (k, fwd) in at_once.iter().enumerate() {
+        assert_eq!(fwd, &alone, "ordering {k} computed beside others differs");
+    }
+}

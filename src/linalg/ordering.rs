@@ -200,7 +200,8 @@ pub fn amd_blocks(graph: &NodeGraph) -> Result<Vec<usize>, LinearSolveError> {
 }
 
 /// METIS nested dissection of the node graph (forward block permutation), block sizes as vertex
-/// weights.
+/// weights. Deterministic: METIS reseeds its generator at every call (seed 4321 by default), and
+/// calls are serialized process-wide because that generator's state is shared by all threads.
 pub fn nested_dissection_blocks(graph: &NodeGraph) -> Result<Vec<usize>, LinearSolveError> {
     use metis_sys::idx_t;
     let nb = graph.n_blocks();
@@ -230,6 +231,15 @@ pub fn nested_dissection_blocks(graph: &NodeGraph) -> Result<Vec<usize>, LinearS
         // METIS rejects an edgeless graph; any order is optimal there
         return Ok((0..nb).collect());
     }
+    // METIS draws its random numbers from one process-wide generator (GKlib's `mt` state, not
+    // thread-local) and reseeds it at the start of every call: two calls at once on two threads
+    // race on it and may return other orderings than either alone (seen as a different
+    // factorization under concurrent tests). One call at a time keeps the ordering a function of
+    // the graph only.
+    static METIS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one_at_a_time = METIS
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
     // SAFETY: every array has the length METIS_NodeND reads (nvtxs+1 for xadj, xadj[nvtxs] for
     // adjncy, nvtxs for vwgt/perm/iperm, METIS_NOPTIONS for options), and all stay alive for the call.
     // The one FFI call of the crate (`#![deny(unsafe_code)]` in lib.rs), audited here.
