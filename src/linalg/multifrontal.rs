@@ -56,10 +56,17 @@
 //! ([`super::FaerLu`] reports [`super::LinearSolveError::Unstable`]); a pivoting variant is the
 //! fallback. A zero pivot is [`super::LinearSolveError::Singular`].
 //!
-//! Threads: fronts are processed one after another; inside a front the dense products and
-//! triangular solves of faer run on `par`. faer splits those over output blocks without changing
-//! the order of any sum, so the factors are the same for every thread count (checked in
-//! `tests/linalg_ordering.rs`).
+//! Threads: fronts are processed one after another; inside a front the dense LU, products and
+//! triangular solves of faer run on `par`. faer 0.24 splits them over output blocks — the LU's
+//! recursion and its blocks do not depend on `par`, its matrix products hand out output tiles
+//! with the same depth blocking and microkernel on any number of threads — without changing the
+//! order of any sum, so the factors are the same for every thread count. The one threaded
+//! kernel that does split a sum, the product of a column-major matrix with a single column
+//! (parts of the inner dimension summed at the end, from 256×256 entries on), is reached only
+//! by a front with a single row below its block (its triangular solves then have one
+//! right-hand side); such fronts stay on one thread. Checked bitwise in
+//! `tests/linalg_ordering.rs` (1 and 2 threads, three orderings, f64 and f32 factors). The
+//! ordering in front of it must be reproducible too: see `nested_dissection_blocks`.
 //!
 //! The solve (memory-bound: one read of the panels per sweep, small dense kernels) uses the
 //! tree instead, on two threads when `par` has more than one. Below the root's chain of single
@@ -193,9 +200,12 @@ impl<T: FactorScalar> std::fmt::Debug for Multifrontal<T> {
     }
 }
 
-/// Dense-kernel threads only where the front is large enough to pay for them.
+/// Dense-kernel threads only where the front is large enough to pay for them, and never for a
+/// front with one row below its block: its two triangular solves would reach faer's
+/// matrix–vector product, which on threads splits the inner dimension and sums the parts
+/// (module docs, *Threads*).
 fn front_par(par: Par, ns: usize, m: usize) -> Par {
-    if ns * m * m >= 64 * 64 * 64 {
+    if ns * m * m >= 64 * 64 * 64 && m != ns + 1 {
         par
     } else {
         Par::Seq
