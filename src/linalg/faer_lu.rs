@@ -35,7 +35,9 @@
 //!
 //! Threads: `threads > 1` runs faer's numeric kernels on `Par::rayon`. The multifrontal LU gives
 //! bitwise the same factors for every thread count (fronts in a fixed order; faer's dense kernels
-//! split over output blocks). faer's supernodal LU with AMD/nested dissection is not bitwise
+//! split over output blocks; see [`super::multifrontal`], *Threads*). The nested-dissection
+//! ordering is the same whatever else runs in the process (METIS calls are serialized, see
+//! [`super::ordering::nested_dissection_blocks`]). faer's supernodal LU with AMD/nested dissection is not bitwise
 //! thread-independent (differences at round-off, a few ε·κ); with COLAMD it was on the test
 //! lattices, which is observed, not guaranteed.
 //!
