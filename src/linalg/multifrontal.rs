@@ -80,7 +80,7 @@
 //! $A$'s before all of $B$'s, as in the postorder), so the result is the same bit for bit.
 //! Backward, $T$ first, then $A$ and $B$ at once: they read $T$ and write only their own columns.
 //! The split is used where the smaller group has at least a quarter of the panels and the
-//! panels are large enough to pay for the join ([`SPLIT_MIN_ENTRIES`]).
+//! panels are large enough to pay for the join (`SPLIT_MIN_ENTRIES`).
 
 use super::LinearSolveError;
 use super::ordering::inverse_permutation;
