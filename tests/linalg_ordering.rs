@@ -677,3 +677,62 @@ fn nested_dissection_is_the_same_when_orderings_run_at_once() {
         assert_eq!(fwd, &alone, "ordering {k} computed beside others differs");
     }
 }
+
+#[test]
+fn front_with_one_row_below_its_block_matches_on_two_threads() {
+    // Two dense 600 × 600 blocks coupled only through one last unknown (an arrow): the ordering
+    // eliminates the arrow last, so one block is a supernode of 600 columns with exactly one row
+    // below it — the front whose triangular solves have a single right-hand side. On threads,
+    // faer's matrix–vector product splits such a solve's inner sums (module docs of
+    // `ldpm::linalg::multifrontal`, *Threads*); the front must stay on one thread for the bits
+    // to agree. (With that front on two threads this test fails: measured.)
+    const B: usize = 600;
+    let n = 2 * B + 1;
+    let hash = |i: usize, j: usize| ((i * 7919 + j * 104_729) % 1_000) as f64 / 500.0 - 1.0;
+    let mut col_ptr = vec![0usize];
+    let (mut row_idx, mut vals) = (Vec::new(), Vec::new());
+    for j in 0..n {
+        if j < 2 * B {
+            let b0 = (j / B) * B;
+            for i in b0..b0 + B {
+                row_idx.push(i);
+                vals.push(if i == j { 2.0 * B as f64 } else { hash(i, j) });
+            }
+            row_idx.push(2 * B);
+            vals.push(hash(j, n));
+        } else {
+            for i in 0..n {
+                row_idx.push(i);
+                // the block rows' couplings as large as the blocks' diagonals: U12 (the solve
+                // with one right-hand side) then weighs in every entry of the solution
+                vals.push(if i == j {
+                    4.0 * B as f64
+                } else {
+                    B as f64 * hash(n, i)
+                });
+            }
+        }
+        col_ptr.push(row_idx.len());
+    }
+    let p = SparsityPattern::new(n, col_ptr, row_idx).unwrap();
+    for ordering in [LuOrdering::Amd, LuOrdering::NestedDissection] {
+        let opts = FaerLuOptions {
+            ordering,
+            kind: LuKind::Multifrontal,
+            ..Default::default()
+        };
+        let (lu1, x1) = solve(&p, &vals, opts);
+        let (_, x2) = solve(&p, &vals, FaerLuOptions { threads: 2, ..opts });
+        assert!(
+            !lu1.used_fallback(),
+            "{ordering:?}: the multifrontal LU was not used"
+        );
+        let rr = relative_residual(&p, &vals, &x1, &rhs(n));
+        assert!(rr < 1e-13, "{ordering:?}: relative residual {rr:e}");
+        let differ = x1.iter().zip(&x2).filter(|(a, b)| a != b).count();
+        assert_eq!(
+            differ, 0,
+            "{ordering:?}: 1 and 2 threads differ in {differ} of {n} entries"
+        );
+    }
+}
