@@ -37,9 +37,9 @@
 //! bitwise the same factors for every thread count (fronts in a fixed order; faer's dense kernels
 //! split over output blocks; see [`super::multifrontal`], *Threads*). The nested-dissection
 //! ordering is the same whatever else runs in the process (METIS calls are serialized, see
-//! [`super::ordering::nested_dissection_blocks`]). faer's supernodal LU with AMD/nested dissection is not bitwise
-//! thread-independent (differences at round-off, a few ε·κ); with COLAMD it was on the test
-//! lattices, which is observed, not guaranteed.
+//! [`super::ordering::nested_dissection_blocks`]). faer's supernodal LU with AMD/nested
+//! dissection is not bitwise thread-independent (differences at round-off, a few ε·κ); with
+//! COLAMD it was on the test lattices, which is observed, not guaranteed.
 //!
 //! Singularity: faer reports a structurally missing pivot; a numerically zero pivot yields
 //! infinities or, after round-off, a tiny pivot. After each factorization one probe solve

@@ -66,8 +66,8 @@
 //! by a front with a single row below its block (its triangular solves then have one
 //! right-hand side); such fronts stay on one thread. Checked bitwise in
 //! `tests/linalg_ordering.rs` (1 and 2 threads, three orderings, f64 and f32 factors, and an
-//! arrow matrix whose 600-column block has one row below it). The
-//! ordering in front of it must be reproducible too: see `nested_dissection_blocks`.
+//! arrow matrix whose 600-column block has one row below it). The ordering in front of it must
+//! be reproducible too: see `nested_dissection_blocks`.
 //!
 //! The solve (memory-bound: one read of the panels per sweep, small dense kernels) uses the
 //! tree instead, on two threads when `par` has more than one. Below the root's chain of single

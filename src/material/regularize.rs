@@ -2,13 +2,14 @@
 //!
 //! A softening branch with characteristic length $l_c=2EG/\sigma^2$ softens with the modulus
 //! $H=\frac{2E}{l_c/l_e-1}$ (for the shear branch $2\alpha E$ in place of $2E$), so that the energy per
-//! unit facet area $l_e(\sigma^2/2E+\sigma^2/H)$ equals $G$. For $l_e\ge\chi l_c$ ($\chi=0.99$ by default) this
-//! would snap back; the guard then uses $H=\frac{2E}{1/\chi-1}$ and the reduced strength
-//! $\sigma\sqrt{\chi l_c/l_e}$, which keeps the dissipated energy at $G$ (the jax-ldpm/ABAQUS rule).
+//! unit facet area $l_e(\sigma^2/2E+\sigma^2/H)$ equals $G$. For $l_e\ge\chi l_c$ ($\chi=0.99$ by
+//! default) this would snap back; the guard then uses $H=\frac{2E}{1/\chi-1}$ and the reduced
+//! strength $\sigma\sqrt{\chi l_c/l_e}$, which keeps the dissipated energy at $G$ (the
+//! jax-ldpm/ABAQUS rule).
 //!
-//! **The factor χ.** It bounds the softening modulus of every facet: $H\le2E/(1/\chi-1)$, i.e. $198E$ at
-//! the default $0.99$ (a nearly vertical drop: the facet loses its strength over a strain of
-//! $\sigma/198E$), $2E$ at $0.5$, $\tfrac23E$ at $0.25$. The energy per facet is $G$ for any χ; a
+//! **The factor χ.** It bounds the softening modulus of every facet: $H\le2E/(1/\chi-1)$, i.e.
+//! $198E$ at the default $0.99$ (a nearly vertical drop: the facet loses its strength over a
+//! strain of $\sigma/198E$), $2E$ at $0.5$, $\tfrac23E$ at $0.25$. The energy per facet is $G$ for any χ; a
 //! smaller χ moves more facets under the guard and lowers their strength by $\sqrt{\chi l_c/l_e}$.
 //! The talk's law takes χ from [`TalkOptions::snap_back_chi`](super::TalkOptions) (scene key
 //! `[material] snap_back_chi`); Law A keeps [`SNAP_BACK_CHI`].

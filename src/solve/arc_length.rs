@@ -66,8 +66,9 @@
 //!   the corrector then found the sphere's other intersection with the path, the elastic
 //!   unloading branch (on the brittle beam with guard factor 0.25 that step went from 30.1 to
 //!   22.5 N with $\Delta D<0$, and every later step unloaded); later ones in a row take the
-//!   sign rule, so that they pass the limit point where the next facets reach their strength (on the transition curve the load peaks before any flag
-//!   switches, with no dissipation to control yet). A reloading step that dissipates more than
+//!   sign rule, so that they pass the limit point where the next facets reach their strength (on
+//!   the transition curve the load peaks before any flag switches, with no dissipation to control
+//!   yet). A reloading step that dissipates more than
 //!   `jump` times the last $\Delta\tau$ snapped through a branch and is rejected before its commit
 //!   (cut back). Reloading steps leave $\Delta\tau_0$, the reference of the $\Delta\tau$ range, at the
 //!   first switch's value, and the next dissipation increment tries the last $\Delta\tau$. A dissipation increment that reverses the load or converges farther than `jump`
