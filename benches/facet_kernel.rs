@@ -2,12 +2,11 @@
 //! Run: `cargo bench --bench facet_kernel`.
 
 use divan::black_box;
-use ldpm::kinematics::{facet_forces, facet_strain};
+use ldpm::kinematics::{FacetKin, facet_forces, facet_strain};
 use ldpm::lattice::block_lattice;
 use ldpm::material::{Elastic, FacetLaw, FacetStrain};
 use ldpm::model::Model;
 use ldpm::scalar::{Scalar, zero};
-use ldpm::tessellation::Facet;
 use num_dual::DualSVec64;
 
 fn main() {
@@ -23,7 +22,7 @@ fn setup() -> Model<Elastic> {
 }
 
 #[inline(always)]
-fn facet_kernel<T: Scalar>(f: &Facet, law: &Elastic, q: &[T; 12]) -> ([T; 6], [T; 6]) {
+fn facet_kernel<T: Scalar>(f: &FacetKin, law: &Elastic, q: &[T; 12]) -> ([T; 6], [T; 6]) {
     let qi = [q[0], q[1], q[2], q[3], q[4], q[5]];
     let qj = [q[6], q[7], q[8], q[9], q[10], q[11]];
     let e = facet_strain(f, &qi, &qj);
@@ -44,7 +43,7 @@ fn facet_kernel<T: Scalar>(f: &Facet, law: &Elastic, q: &[T; 12]) -> ([T; 6], [T
 #[divan::bench]
 fn facet_f64(b: divan::Bencher) {
     let m = setup();
-    let f = m.tess.facets[5];
+    let f = m.kin[5];
     let q: [f64; 12] = std::array::from_fn(|k| 1e-4 * k as f64);
     b.bench(|| facet_kernel(black_box(&f), &m.law, black_box(&q)));
 }
@@ -53,7 +52,7 @@ fn facet_f64(b: divan::Bencher) {
 #[divan::bench]
 fn facet_dual12(b: divan::Bencher) {
     let m = setup();
-    let f = m.tess.facets[5];
+    let f = m.kin[5];
     let q: [DualSVec64<12>; 12] =
         std::array::from_fn(|k| DualSVec64::from_re(1e-4 * k as f64).derivative(k));
     b.bench(|| facet_kernel(black_box(&f), &m.law, black_box(&q)));

@@ -18,6 +18,39 @@
 use crate::scalar::{Scalar, zero};
 use crate::tessellation::Facet;
 
+/// The part of a [`Facet`] the strain and force kernels read, packed (144 bytes against the
+/// facet's 248: no owner ids, centroid or triangle vertices), so that the per-tet loop streams
+/// only what it uses. Built once per facet by the model ([`crate::model::Model::kin`]); every
+/// value is the facet's own (or, for $1/l_e$, computed from it exactly as the kernels did), so
+/// the kernels give the same bits from either.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FacetKin {
+    /// Rows $n, m, l$ of the facet frame.
+    pub frame: [[f64; 3]; 3],
+    /// Lever arms $r_i=x_C-x_i$ and $r_j=x_C-x_j$.
+    pub ri: [f64; 3],
+    pub rj: [f64; 3],
+    /// $1/l_e$.
+    pub inv_length: f64,
+    /// Projected area $A_k$.
+    pub area: f64,
+    /// Position of nodes i and j among the tet's vertices (0..4).
+    pub local: [u8; 2],
+}
+
+impl From<&Facet> for FacetKin {
+    fn from(f: &Facet) -> Self {
+        Self {
+            frame: f.frame,
+            ri: f.ri,
+            rj: f.rj,
+            inv_length: 1.0 / f.length,
+            area: f.area,
+            local: f.local,
+        }
+    }
+}
+
 /// Cross product in the scalar type.
 #[inline(always)]
 pub fn cross<T: Scalar>(a: &[T; 3], b: &[T; 3]) -> [T; 3] {
@@ -40,7 +73,7 @@ fn cross_const<T: Scalar>(th: &[T; 3], r: &[f64; 3]) -> [T; 3] {
 
 /// Displacement jump $\[u_C\]$ at the facet centroid; `qi`, `qj` are the 6 DOFs of nodes i and j.
 #[inline]
-pub fn jump<T: Scalar>(f: &Facet, qi: &[T; 6], qj: &[T; 6]) -> [T; 3] {
+pub fn jump<T: Scalar>(f: &FacetKin, qi: &[T; 6], qj: &[T; 6]) -> [T; 3] {
     let ti = cross_const(&[qi[3], qi[4], qi[5]], &f.ri);
     let tj = cross_const(&[qj[3], qj[4], qj[5]], &f.rj);
     [
@@ -52,16 +85,16 @@ pub fn jump<T: Scalar>(f: &Facet, qi: &[T; 6], qj: &[T; 6]) -> [T; 3] {
 
 /// Facet strains $(\epsilon_N,\epsilon_M,\epsilon_L)=P\[u_C\]/l_e$.
 #[inline]
-pub fn facet_strain<T: Scalar>(f: &Facet, qi: &[T; 6], qj: &[T; 6]) -> [T; 3] {
+pub fn facet_strain<T: Scalar>(f: &FacetKin, qi: &[T; 6], qj: &[T; 6]) -> [T; 3] {
     let d = jump(f, qi, qj);
-    let inv = 1.0 / f.length;
+    let inv = f.inv_length;
     f.frame
         .map(|row| (d[0] * row[0] + d[1] * row[1] + d[2] * row[2]) * inv)
 }
 
 /// Internal (resisting) forces of the facet on nodes i and j for the facet stresses `sigma`.
 #[inline]
-pub fn facet_forces<T: Scalar>(f: &Facet, sigma: &[T; 3]) -> ([T; 6], [T; 6]) {
+pub fn facet_forces<T: Scalar>(f: &FacetKin, sigma: &[T; 3]) -> ([T; 6], [T; 6]) {
     let [n, m, l] = &f.frame;
     let a = f.area;
     let t: [T; 3] =

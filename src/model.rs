@@ -6,7 +6,7 @@
 //! because a facet's stress may depend on the volumetric strain of its tet (spec §2.4). The per-tet
 //! facet loop ([`Model::visit_tet_facets`], module [`tet`]) is the one kernel of the crate: the forces
 //! [`Model::tet_forces`] (generic over the scalar: `f64` gives forces, dual numbers the element
-//! tangent), the law-level element tangent, the fused explicit update [`Model::tet_update`] and the
+//! tangent), the law-level element tangent, the fused explicit update [`Model::tet_update_in_place`] and the
 //! history update [`Model::update_histories`] all run it, and the global assembly
 //! [`Model::internal_forces_into`] (serial) or [`Model::internal_forces_par_into`] (rayon,
 //! bit-identical to the serial sum) runs it for every tet.
@@ -18,7 +18,7 @@ mod copies;
 pub mod tet;
 
 use crate::error::ModelError;
-use crate::kinematics::{facet_strain, volume_gradient, volumetric_strain};
+use crate::kinematics::{FacetKin, facet_strain, volume_gradient, volumetric_strain};
 use crate::material::{FacetGeom, FacetLaw, FacetStrain};
 use crate::scalar::{Scalar, zero};
 use crate::tessellation::Tessellation;
@@ -35,6 +35,8 @@ pub struct Model<L: FacetLaw> {
     pub vol_grad: Vec<[[f64; 3]; 4]>,
     /// Node → tet incidence for the deterministic parallel scatter ([`NodeTets`]).
     pub node_tets: NodeTets,
+    /// Per facet: the packed geometry the per-tet loop reads ([`FacetKin`], from `tess.facets`).
+    pub kin: Vec<FacetKin>,
 }
 
 impl<L: FacetLaw> Model<L> {
@@ -67,12 +69,14 @@ impl<L: FacetLaw> Model<L> {
             Vec::new()
         };
         let node_tets = NodeTets::new(&tess.mesh.tets, tess.n_nodes());
+        let kin = tess.facets.iter().map(FacetKin::from).collect();
         Ok(Self {
             tess,
             law,
             consts,
             vol_grad,
             node_tets,
+            kin,
         })
     }
 
@@ -169,9 +173,9 @@ impl<L: FacetLaw> Model<L> {
 
     /// Facet strain (f64) of facet `k` for the full displacement `u`, including $\epsilon_V$.
     pub fn facet_strain(&self, k: usize, u: &[f64]) -> FacetStrain<f64> {
-        let f = &self.tess.facets[k];
+        let (f, g) = (&self.tess.facets[k], &self.kin[k]);
         let q = self.gather(f.tet as usize, u);
-        let e = facet_strain(f, &node_block(&q, f.local[0]), &node_block(&q, f.local[1]));
+        let e = facet_strain(g, &node_block(&q, g.local[0]), &node_block(&q, g.local[1]));
         FacetStrain {
             n: e[0],
             m: e[1],

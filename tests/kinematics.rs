@@ -150,7 +150,8 @@ fn internal_forces_are_self_equilibrated() {
 fn facet_force_vector<T: ldpm::Scalar>(f: &Facet, law: &Elastic, q: &[T; 12]) -> [T; 12] {
     let qi = [q[0], q[1], q[2], q[3], q[4], q[5]];
     let qj = [q[6], q[7], q[8], q[9], q[10], q[11]];
-    let e = facet_strain(f, &qi, &qj);
+    let g = ldpm::kinematics::FacetKin::from(f);
+    let e = facet_strain(&g, &qi, &qj);
     let s = law.stress(
         &(),
         &FacetStrain {
@@ -161,7 +162,7 @@ fn facet_force_vector<T: ldpm::Scalar>(f: &Facet, law: &Elastic, q: &[T; 12]) ->
         },
         &(),
     );
-    let (fi, fj) = facet_forces(f, &s);
+    let (fi, fj) = facet_forces(&g, &s);
     std::array::from_fn(|k| if k < 6 { fi[k] } else { fj[k - 6] })
 }
 

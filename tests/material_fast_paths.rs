@@ -13,7 +13,8 @@
 //! shear and compression, magnitudes from 1e-7 to 5e-3, exact zeros and ε_T = 0, with volumetric
 //! strain) for every effect combination, four parameter sets of the talk's table, element lengths
 //! with and without the snap-back guard, and three transition widths; the test checks that both
-//! the fast and the slow paths were taken. Then explicit runs of a small prism in tension and in
+//! the fast and the slow paths were taken; the in-place update of the explicit pass
+//! ([`FacetLaw::update_in_place`]) gives the same as `update`. Then explicit runs of a small prism in tension and in
 //! compression past the peak: the fused pass with the default law gives the same displacements and
 //! histories as with the reference law.
 
@@ -169,6 +170,22 @@ fn compare<Fr: Toggle, Co: Toggle, Fc: Toggle>(
                 );
                 assert_eq!(uf.history, ur.history, "history at {e:?}, {h:?}");
                 assert_eq!(uf.switched, ur.switched, "switch at {e:?}, {h:?}");
+                // the in-place commit of the explicit pass (which skips the write where the
+                // history stays) leaves what `update` returns, with its stress and switch flag
+                for law in [&fast, &slow] {
+                    let mut hp = h;
+                    let (s, sw) = law.update_in_place(&c, &e, &mut hp);
+                    assert_eq!(
+                        s.map(f64::to_bits),
+                        ur.stress.map(f64::to_bits),
+                        "in place at {e:?}"
+                    );
+                    assert_eq!(
+                        (hp, sw),
+                        (ur.history, ur.switched),
+                        "in place at {e:?}, {h:?}"
+                    );
+                }
                 h = uf.history;
             }
             prev = p;

@@ -22,10 +22,14 @@
 //! prescribed and free components). The load is $P^n=\hat u^Tr^n$, the force conjugate to $\lambda$.
 //!
 //! **Constitutive updates are explicit**: by default one fused pass per step gives, facet by facet,
-//! the trial history at $u^n$ and the stress on its path (the return mapping), whose forces are
-//! $f^n_{int}$; the trial histories are committed by a swap (two preallocated buffers), so step
-//! $n+1$ sees the history of step $n$. Optionally the forces are evaluated at the committed
-//! histories first and the histories updated in a second pass ([`UpdateScheme::Separate`]).
+//! the history at $u^n$ and the stress on its path (the return mapping), whose forces are
+//! $f^n_{int}$; each history is committed where it is stored
+//! ([`FacetLaw::update_in_place`]: one buffer, and a facet still elastic is not written at
+//! all), so step $n+1$ sees the history of step $n$.
+//! Optionally the forces are evaluated at the committed histories first and the trial histories
+//! computed in a second pass into a second buffer, committed by a swap
+//! ([`UpdateScheme::Separate`]). The trial buffer is scratch (every entry is written before it is
+//! read), so checkpoints hold the committed histories only.
 //!
 //! **Time step**: [`TimeStep::Auto`] takes $f_s\cdot2/\sqrt{r\,\omega^2_{bound}}$ from
 //! [`frequency_bound`] (safety $f_s=0.8$, stiffening ratio $r\ge1$ of the tangent the run is expected
@@ -331,7 +335,12 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
             .filter(|&i| (0..6).any(|c| map.row(6 * i + c).next().is_none()))
             .collect();
         let committed = model.initial_history();
-        let trial = committed.clone();
+        // scratch of the separate scheme only (module docs)
+        let trial = if options.update == UpdateScheme::Separate {
+            committed.clone()
+        } else {
+            Vec::new()
+        };
         let mut u0 = vec![0.0; n];
         map.expand_into(&vec![0.0; nr], 0.0, &mut u0);
         let info = StepInfo {
@@ -464,26 +473,26 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
                     &mut self.scratch,
                     &mut self.f_int,
                 );
-                update_histories(
+                let switched = update_histories(
                     self.model,
                     &self.u[CUR],
                     &self.committed,
                     &mut self.trial,
                     self.par,
                     &mut self.scratch,
-                )
+                );
+                std::mem::swap(&mut self.committed, &mut self.trial);
+                switched
             }
             UpdateScheme::Fused => fused_forces_and_histories(
                 self.model,
                 &self.u[CUR],
-                &self.committed,
-                &mut self.trial,
+                &mut self.committed,
                 self.par,
                 &mut self.scratch,
                 &mut self.f_int,
             ),
         };
-        std::mem::swap(&mut self.committed, &mut self.trial);
         if self.check_every > 0 && n % self.check_every == 0 {
             self.check_tangent(n, t)?;
         }
@@ -723,10 +732,10 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
 
     /// The whole evolving state as `f64` words, for checkpoints: the step index, the three
     /// levels of reduced and full displacements, the internal forces of the last two steps, the
-    /// initial velocity, the energy accumulators, the last record and the committed and trial
-    /// histories ([`crate::material::Words`]). A solver built the same way (same model, map and
-    /// options) and given these words by [`Self::restore_state_words`] continues bit for bit as
-    /// this one would.
+    /// initial velocity, the energy accumulators, the last record and the committed histories
+    /// ([`crate::material::Words`]; the trial buffer is scratch, module docs). A solver built the
+    /// same way (same model, map and options) and given these words by
+    /// [`Self::restore_state_words`] continues bit for bit as this one would.
     pub fn state_words(&self, out: &mut Vec<f64>) {
         let r = &self.last;
         out.extend([
@@ -756,7 +765,6 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
             e.damping,
         ]);
         crate::material::words::write_all(&self.committed, out);
-        crate::material::words::write_all(&self.trial, out);
     }
 
     /// Restores the state written by [`Self::state_words`]. Errors (naming the mismatch) when the
@@ -785,7 +793,7 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
             )));
         }
         let hw = <L::History as Words>::WORDS;
-        let total = 4 + 3 * nr + 3 * nf + 2 * nf + nr + EnergyAccount::WORDS + 10 + 2 * nk * hw;
+        let total = 4 + 3 * nr + 3 * nf + 2 * nf + nr + EnergyAccount::WORDS + 10 + nk * hw;
         if w.len() != total {
             return Err(bad(format!("{} words, expected {total}", w.len())));
         }
@@ -823,9 +831,7 @@ impl<'a, L: FacetLaw> CentralDifference<'a, L> {
             wall: 0.0,
         };
         let committed = take(nk * hw);
-        let trial = take(nk * hw);
         crate::material::words::read_all(committed, &mut self.committed).map_err(bad)?;
-        crate::material::words::read_all(trial, &mut self.trial).map_err(bad)?;
         self.last = last;
         self.step = step;
         Ok(())

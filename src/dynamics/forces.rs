@@ -4,20 +4,23 @@
 //! - [`UpdateScheme::Separate`]: $f_{int}$ at $u^n$ with the committed histories
 //!   ([`Model::internal_forces_into`]), then the trial histories at $u^n$
 //!   ([`Model::update_histories`]), committed by a swap — the protocol the static solvers use;
-//! - [`UpdateScheme::Fused`] (default): one pass per tet that gathers its DOFs and $\epsilon_V$ once and calls
-//!   [`FacetLaw::update`] per facet; the returned stress, which lies on the path of the new history,
-//!   gives the forces (the explicit return mapping: stress and history updated together). Both
-//!   schemes give the same stress unless a branch switches at that step (see [`Update`](crate::material::Update)); the fused
-//!   pass evaluates each facet law once instead of twice, which halves the cost of a step (the
-//!   law evaluation is ≈ 90 % of it; `examples/explicit_tension.rs`).
+//! - [`UpdateScheme::Fused`] (default): one pass per tet that gathers its DOFs and $\epsilon_V$ once
+//!   and calls [`FacetLaw::update_in_place`] per facet; the returned stress, which lies on the path
+//!   of the new history, gives the forces (the explicit return mapping: stress and history updated
+//!   together, the history where it is stored). Both schemes give the same stress unless a branch
+//!   switches at that step (see [`Update`](crate::material::Update)); the fused pass evaluates
+//!   each facet law once instead of twice, which halves the cost of a step (the law evaluation is
+//!   ≈ 90 % of it; `examples/explicit_tension.rs`), and it reads and writes one history buffer
+//!   instead of two.
 //!
 //! Every pass runs the model's per-tet facet loop (`model::tet`): the force kernel
-//! [`Model::tet_forces`], the fused kernel [`Model::tet_update`] or the history kernel
+//! [`Model::tet_forces`], the fused kernel [`Model::tet_update_in_place`] or the history kernel
 //! [`Model::tet_histories`]. Parallel (rayon): the tets are split into disjoint ranges, each tet
-//! writes its 24 forces into its own buffer and its facets' trial histories into their own slots;
-//! every node then sums the buffers of its tets in increasing tet order, which is exactly the order of
-//! the serial loop. The parallel result is therefore bit-identical to the serial one for any number
-//! of threads. A law without history (`History` of size zero, the elastic law) skips the update.
+//! writes its 24 forces into its own buffer and its facets' histories (trial, or committed in
+//! place) into their own slots; every node then sums the buffers of its tets in increasing tet
+//! order, which is exactly the order of the serial loop. The parallel result is therefore
+//! bit-identical to the serial one for any number of threads. A law without history (`History`
+//! of size zero, the elastic law) skips the update.
 
 use crate::material::FacetLaw;
 use crate::model::Model;
@@ -69,13 +72,12 @@ fn scatter_tet<L: FacetLaw>(model: &Model<L>, t: usize, fe: &[f64; 24], out: &mu
     }
 }
 
-/// Fused pass: $f_{int}$ into `out` and the trial histories into `trial` with one law update per
-/// facet (module docs); returns the number of switched facets.
+/// Fused pass: $f_{int}$ into `out` and the histories committed in place in `hist` with one law
+/// update per facet (module docs); returns the number of switched facets.
 pub fn fused_forces_and_histories<L: FacetLaw>(
     model: &Model<L>,
     u: &[f64],
-    committed: &[L::History],
-    trial: &mut [L::History],
+    hist: &mut [L::History],
     par: Parallelism,
     scratch: &mut ForceScratch<L::History>,
     out: &mut [f64],
@@ -87,8 +89,8 @@ pub fn fused_forces_and_histories<L: FacetLaw>(
             let mut fe = [0.0; 24];
             for t in 0..model.n_tets() {
                 let q = model.gather(t, u);
-                let h = &mut trial[model.tess.tet_facets(t)];
-                switched += model.tet_update(t, &q, committed, &mut fe, h);
+                let h = &mut hist[model.tess.tet_facets(t)];
+                switched += model.tet_update_in_place(t, &q, h, &mut fe);
                 scatter_tet(model, t, &fe, out);
             }
             switched
@@ -96,11 +98,11 @@ pub fn fused_forces_and_histories<L: FacetLaw>(
         Parallelism::Rayon => {
             let switched = par_tets(
                 &model.tess.tet_facet_ptr,
-                trial,
+                hist,
                 &mut scratch.tet,
                 &|t, h, fe| {
                     let q = model.gather(t, u);
-                    model.tet_update(t, &q, committed, fe, h)
+                    model.tet_update_in_place(t, &q, h, fe)
                 },
             );
             model.node_tets.scatter_par(&scratch.tet, out);

@@ -196,16 +196,30 @@ impl<T: Scalar> Lengths<T> {
     /// $\epsilon_T^2$ and $\epsilon$, or `None` when $\epsilon<$ [`TINY_STRAIN`].
     #[inline]
     pub fn new(e: &FacetStrain<T>, alpha: f64) -> Option<Self> {
+        let (et2, eps2) = Self::squares(e, alpha)?;
+        Some(Self::from_squares(et2, eps2))
+    }
+
+    /// $(\epsilon_T^2,\ \epsilon^2)$, or `None` when $\epsilon<$ [`TINY_STRAIN`]: the first half of
+    /// [`Self::new`], for a caller that may not need the square roots.
+    #[inline(always)]
+    pub fn squares(e: &FacetStrain<T>, alpha: f64) -> Option<(T, T)> {
         let et2 = e.m * e.m + e.l * e.l;
         let eps2 = e.n * e.n + et2 * alpha;
         if re(eps2) < TINY_STRAIN * TINY_STRAIN {
             return None;
         }
-        Some(Self {
+        Some((et2, eps2))
+    }
+
+    /// The lengths from the squares of [`Self::squares`] (the second half of [`Self::new`]).
+    #[inline(always)]
+    pub fn from_squares(et2: T, eps2: T) -> Self {
+        Self {
             et2,
             et: safe_sqrt(et2),
             eps: eps2.sqrt(),
-        })
+        }
     }
 
     /// The complete [`Effective`] quantities.

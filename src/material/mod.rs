@@ -138,6 +138,23 @@ pub trait FacetLaw: Send + Sync + Debug {
         committed: &Self::History,
     ) -> Update<Self::History>;
 
+    /// [`Self::update`] committed into `h` in place: the explicit solver's return mapping, which
+    /// needs no second history buffer. Returns the stress and whether a branch switched; the
+    /// stress and the history left in `h` are exactly those of [`Self::update`]. A law whose common
+    /// case leaves the history unchanged overrides it to skip the write (the talk's law: every
+    /// facet still elastic).
+    #[inline]
+    fn update_in_place(
+        &self,
+        c: &Self::Consts,
+        e: &FacetStrain<f64>,
+        h: &mut Self::History,
+    ) -> ([f64; 3], bool) {
+        let up = self.update(c, e, h);
+        *h = up.history;
+        (up.stress, up.switched)
+    }
+
     /// Elastic moduli $(E_N, E_T, E_T)$ of the facet (used for stable time steps and scaling).
     fn elastic_moduli(&self, c: &Self::Consts) -> [f64; 3];
 

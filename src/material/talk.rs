@@ -88,7 +88,7 @@
 //! `powf`.
 
 use super::boundary::Ellipse;
-use super::effective::{Effective, Lengths, elastic_stress};
+use super::effective::{Effective, Lengths, elastic_stress, safe_sqrt};
 use super::effects::{On, Toggle};
 use super::history::{BranchFlags, CompressionNormal, TalkHistory, TensionShear};
 use super::params::{LimitUnloading, TalkOptions, TalkParams};
@@ -487,10 +487,11 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
         h: &TalkHistory<Fr, Co>,
     ) -> Option<[f64; 3]> {
         let et_mod = self.alpha * self.e;
-        let l = Lengths::new(e, self.alpha)?;
+        let (et2, eps2) = Lengths::squares(e, self.alpha)?;
         let ts = h.tension_shear();
         let cn = h.compression_normal();
         if e.n >= 0.0 {
+            let l = Lengths::from_squares(et2, eps2);
             // an inactive branch unloads: nothing changes on its unloading–reloading path
             if Co::ON && cn.anchor.path != Path::UnloadReload {
                 return None;
@@ -512,17 +513,21 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
             };
             let [sm, sl] = if !Fr::ON {
                 [e.m * et_mod, e.l * et_mod]
-            } else if l.et <= SHEAR_TINY {
-                if ts.anchor.path != Path::UnloadReload {
+            } else {
+                // ε is compared here, never used: its square against the squared bound
+                let et = safe_sqrt(et2);
+                if et <= SHEAR_TINY {
+                    if ts.anchor.path != Path::UnloadReload {
+                        return None;
+                    }
+                    self.tiny_shear(e, &ts)
+                } else if self.shear_fast_squares(c, et2, eps2, e, &ts) {
+                    let y = ur_value(et, &self.shear_anchor(&ts), et_mod, None);
+                    let r = y / et;
+                    [e.m * r, e.l * r]
+                } else {
                     return None;
                 }
-                self.tiny_shear(e, &ts)
-            } else if self.shear_fast_full(c, &l, e, &ts) {
-                let y = ur_value(l.et, &self.shear_anchor(&ts), et_mod, None);
-                let r = y / l.et;
-                [e.m * r, e.l * r]
-            } else {
-                return None;
             };
             Some([sn, sm, sl])
         }
@@ -544,12 +549,17 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
         l.eps <= c.onset_t || l.eps <= self.onset_factor * self.sigma0_of(c, l, e)
     }
 
-    /// [`Self::shear_fast`], and with `friction` the bound with the facet's own $\sigma_0(\omega)$.
+    /// [`Self::shear_fast`], and with `friction` the bound with the facet's own $\sigma_0(\omega)$,
+    /// from the squares $\epsilon_T^2,\epsilon^2$: the bound on $\epsilon$ (`onset_s`) is compared
+    /// squared, so the square root of $\epsilon^2$ is taken only for the per-facet bound. Squaring
+    /// moves the bound by at most an ulp, far inside its margin δ (module docs): the fast path is
+    /// still taken only where the straightforward evaluation lies on the same line.
     #[inline(always)]
-    fn shear_fast_full(
+    fn shear_fast_squares(
         &self,
         c: &TalkConsts,
-        l: &Lengths<f64>,
+        et2: f64,
+        eps2: f64,
         e: &FacetStrain<f64>,
         ts: &TensionShear,
     ) -> bool {
@@ -557,9 +567,12 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
             return false;
         }
         if Fc::ON {
-            l.eps <= c.onset_s || l.eps <= self.onset_factor * self.sigma0_of(c, l, e)
+            eps2 <= c.onset_s * c.onset_s || {
+                let l = Lengths::from_squares(et2, eps2);
+                l.eps <= self.onset_factor * self.sigma0_of(c, &l, e)
+            }
         } else {
-            l.et <= c.onset_s
+            safe_sqrt(et2) <= c.onset_s
         }
     }
 
@@ -884,6 +897,28 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> FacetLaw for TalkLaw<Fr, Co, Fc> {
             };
         }
         self.update_fused(c, e, h)
+    }
+
+    #[inline]
+    fn update_in_place(
+        &self,
+        c: &TalkConsts,
+        e: &FacetStrain<f64>,
+        h: &mut Self::History,
+    ) -> ([f64; 3], bool) {
+        // the elastic shortcut leaves the history as it is: no write
+        if self.shortcuts
+            && let Some(stress) = self.elastic_update(c, e, h)
+        {
+            return (stress, false);
+        }
+        let up = if self.shortcuts {
+            self.update_fused(c, e, h)
+        } else {
+            self.update_reference(c, e, h)
+        };
+        *h = up.history;
+        (up.stress, up.switched)
     }
 
     fn elastic_moduli(&self, _c: &TalkConsts) -> [f64; 3] {

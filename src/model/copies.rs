@@ -48,7 +48,7 @@ impl<L: FacetLaw> Model<L> {
                 let (oa, ob) = (6 * f.local[0] as usize, 6 * f.local[1] as usize);
                 let qi: Vec<T> = q[oa..oa + 6].to_vec();
                 let qj: Vec<T> = q[ob..ob + 6].to_vec();
-                let e = facet_strain(f, fixed::<T, 6>(&qi), fixed::<T, 6>(&qj));
+                let e = facet_strain(&self.kin[k], fixed::<T, 6>(&qi), fixed::<T, 6>(&qj));
                 let strain = FacetStrain {
                     n: e[0],
                     m: e[1],
@@ -56,7 +56,7 @@ impl<L: FacetLaw> Model<L> {
                     v: ev,
                 };
                 let s: Vec<T> = self.law.stress(&self.consts[k], &strain, &hist[k]).to_vec();
-                let (fi, fj) = facet_forces(f, fixed::<T, 3>(&s));
+                let (fi, fj) = facet_forces(&self.kin[k], fixed::<T, 3>(&s));
                 let (fi, fj): (Vec<T>, Vec<T>) = (fi.to_vec(), fj.to_vec());
                 for c in 0..6 {
                     fe[oa + c] += fi[c];

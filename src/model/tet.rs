@@ -23,7 +23,7 @@
 //! any number of threads.
 
 use super::Model;
-use crate::kinematics::{facet_forces, facet_strain};
+use crate::kinematics::{FacetKin, facet_forces, facet_strain};
 use crate::material::{FacetLaw, FacetStrain};
 use crate::scalar::{Scalar, zero};
 use crate::tessellation::Facet;
@@ -52,6 +52,8 @@ pub struct TetFacet<'a, T> {
     pub slot: usize,
     /// The facet's frozen geometry.
     pub facet: &'a Facet,
+    /// The part of it the kinematics reads, packed ([`FacetKin`]).
+    pub kin: &'a FacetKin,
     /// $(\epsilon_N,\epsilon_M,\epsilon_L)$ of the facet and $\epsilon_V$ of its tet.
     pub strain: FacetStrain<T>,
 }
@@ -65,7 +67,7 @@ pub fn node_block<T: Scalar>(q: &[T; 24], v: u8) -> [T; 6] {
 
 /// Adds the resisting forces of facet `f` under the stresses `s` to the tet's 24-vector `out`.
 #[inline(always)]
-pub fn add_facet_forces<T: Scalar>(f: &Facet, s: &[T; 3], out: &mut [T; 24]) {
+pub fn add_facet_forces<T: Scalar>(f: &FacetKin, s: &[T; 3], out: &mut [T; 24]) {
     let (fi, fj) = facet_forces(f, s);
     let (oa, ob) = (6 * f.local[0] as usize, 6 * f.local[1] as usize);
     for c in 0..6 {
@@ -195,12 +197,13 @@ impl<L: FacetLaw> Model<L> {
         let ev = self.tet_volumetric_strain(t, q);
         let first = self.tess.tet_facet_ptr[t] as usize;
         for k in self.tess.tet_facets(t) {
-            let f = &self.tess.facets[k];
-            let e = facet_strain(f, &node_block(q, f.local[0]), &node_block(q, f.local[1]));
+            let g = &self.kin[k];
+            let e = facet_strain(g, &node_block(q, g.local[0]), &node_block(q, g.local[1]));
             visit(TetFacet {
                 k,
                 slot: k - first,
-                facet: f,
+                facet: &self.tess.facets[k],
+                kin: g,
                 strain: FacetStrain {
                     n: e[0],
                     m: e[1],
@@ -224,32 +227,31 @@ impl<L: FacetLaw> Model<L> {
         *out = [zero(); 24];
         self.visit_tet_facets(t, q, |tf| {
             let s = self.law.stress(&self.consts[tf.k], &tf.strain, &hist[tf.k]);
-            add_facet_forces(tf.facet, &s, out);
+            add_facet_forces(tf.kin, &s, out);
         });
     }
 
     /// Fused force-and-history kernel of tet `t` (the explicit return mapping): one
-    /// [`FacetLaw::update`] per facet gives the trial history (into `hist_out`, indexed by the
-    /// facet's slot in the tet) and the stress whose forces go into `fe` (overwritten). Returns the
-    /// number of facets whose branch flag switched.
+    /// [`FacetLaw::update_in_place`] per facet commits the facet's history where it is stored
+    /// (`hist`: the tet's slice of all histories, indexed by the facet's slot in the tet) and gives
+    /// the stress whose forces go into `fe` (overwritten). Returns the number of facets whose branch
+    /// flag switched.
     #[inline]
-    pub fn tet_update(
+    pub fn tet_update_in_place(
         &self,
         t: usize,
         q: &[f64; 24],
-        committed: &[L::History],
+        hist: &mut [L::History],
         fe: &mut [f64; 24],
-        hist_out: &mut [L::History],
     ) -> usize {
         *fe = [0.0; 24];
         let mut switched = 0;
         self.visit_tet_facets(t, q, |tf| {
-            let up = self
-                .law
-                .update(&self.consts[tf.k], &tf.strain, &committed[tf.k]);
-            hist_out[tf.slot] = up.history;
-            switched += up.switched as usize;
-            add_facet_forces(tf.facet, &up.stress, fe);
+            let (stress, sw) =
+                self.law
+                    .update_in_place(&self.consts[tf.k], &tf.strain, &mut hist[tf.slot]);
+            switched += sw as usize;
+            add_facet_forces(tf.kin, &stress, fe);
         });
         switched
     }

@@ -23,8 +23,8 @@
 //!   direction, counters (iterations, cut-backs), and the facet fields of the outputs (their
 //!   dissipated energy is integrated between increments);
 //! - explicit runs: the central-difference state ([`crate::dynamics::CentralDifference::state_words`]:
-//!   step index, the three displacement levels, internal forces, histories, energy accumulators),
-//!   the output counters and the facet fields.
+//!   step index, the three displacement levels, internal forces, committed histories, energy
+//!   accumulators), the output counters and the facet fields.
 //!
 //! Words are stored as the little-endian bits of each `f64`, so every value (non-finite ones
 //! included) comes back bit for bit. The file ends with an FNV-1a checksum of everything before
@@ -46,7 +46,8 @@ pub const DEFAULT_SECONDS: f64 = 300.0;
 pub const FILE: &str = "checkpoint.bin";
 
 const MAGIC: &[u8; 8] = b"LDPMCKPT";
-const FORMAT: u32 = 1;
+/// 2: the explicit state holds the committed histories only (the trial buffer is scratch).
+const FORMAT: u32 = 2;
 const END: &[u8; 4] = b"END.";
 
 /// Why a checkpoint cannot be used.
