@@ -83,7 +83,10 @@
 //! (and the transition, for the unloading–reloading path) once for both its commit and the stress
 //! at the new history, instead of once in the commit and again in a fresh `stress`; a branch whose
 //! history the commit leaves unchanged reuses the value computed there, and one whose anchor moved
-//! is re-evaluated on the same curve with the new anchor. The per-facet pieces $K_s/\alpha$,
+//! is re-evaluated on the same curve with the new anchor — unless that would repeat the commit's
+//! own operations (the limit path at the same strain with the same damage offset), when the new
+//! anchor's stress is the value ([`Branch::value_after_commit`]; 93 % of the limit-path updates of
+//! `examples/explicit_tension.rs`). The per-facet pieces $K_s/\alpha$,
 //! $K_t-K_s/\alpha$ and the ellipse's constant terms are in [`TalkConsts`]; $x^{1}$ is not sent to
 //! `powf`.
 
@@ -623,10 +626,13 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
             } else {
                 let k = l.effective(e, self.alpha, self.sqrt_alpha);
                 let lim = self.tension_curve(c, &k);
-                let (r, y) = self.tension_branch_on(lim, &ts).commit_and_value(k.eps);
+                let before = self.tension_branch_on(lim, &ts);
+                let (r, y) = before.commit_and_value(k.eps);
                 self.moved_tension(&mut ts, &r, e, &k);
                 switched |= r.switched;
-                let y = y.unwrap_or_else(|| self.tension_branch_on(lim, &ts).value(k.eps));
+                let y = y.unwrap_or_else(|| {
+                    before.value_after_commit(&r, &self.tension_branch_on(lim, &ts), k.eps)
+                });
                 self.radial(e, y, k.eps)
             }
         } else {
@@ -653,10 +659,13 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
             } else {
                 let k = l.effective(e, self.alpha, self.sqrt_alpha);
                 let lim = self.shear_curve(c, &k);
-                let (r, y) = self.shear_branch_on(lim, &ts).commit_and_value(k.et);
+                let before = self.shear_branch_on(lim, &ts);
+                let (r, y) = before.commit_and_value(k.et);
                 self.moved_shear(&mut ts, &r, &k);
                 switched |= r.switched;
-                let y = y.unwrap_or_else(|| self.shear_branch_on(lim, &ts).value(k.et));
+                let y = y.unwrap_or_else(|| {
+                    before.value_after_commit(&r, &self.shear_branch_on(lim, &ts), k.et)
+                });
                 let r = y / k.et;
                 [e.m * r, e.l * r]
             };

@@ -92,7 +92,7 @@ pub struct Anchor {
 }
 
 /// Exponential limit curve $y_0\exp(k(\max(x,x_f)-x_0)/y_0)$ in the scalar type.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ExpCurve<T> {
     pub y0: T,
     pub k: T,
@@ -390,6 +390,32 @@ pub enum Segment {
 }
 
 impl Branch<f64> {
+    /// `after.value(x)`, where `after` is this branch rebuilt on the history that the commit `r` of
+    /// this branch at the same `x` left: when the commit moved the anchor onto the limit path,
+    /// the anchor's stress is returned if `after` would compute it by the same operations (the
+    /// limit path at `x` with the same damage offset, which is no offset after a switch), saving
+    /// a second evaluation of the limit curve; otherwise `after.value(x)`. Bit-identical to it.
+    #[inline]
+    pub fn value_after_commit(&self, r: &Committed, after: &Branch<f64>, x: f64) -> f64 {
+        if let Some((xa, ya)) = r.moved {
+            let used = if self.anchor.path == Path::Limit {
+                self.lim_shift
+            } else {
+                0.0
+            };
+            if xa == x
+                && after.anchor.path == Path::Limit
+                && !(after.unload_in_iterations && x < after.anchor.x)
+                && after.lim_shift == used
+                && after.e == self.e
+                && after.lim == self.lim
+            {
+                return ya;
+            }
+        }
+        after.value(x)
+    }
+
     /// The segment of the branch at strain magnitude `x`.
     pub fn segment(&self, x: f64) -> Segment {
         if self.anchor.path == Path::Limit {
