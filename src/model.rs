@@ -6,8 +6,9 @@
 //! because a facet's stress may depend on the volumetric strain of its tet (spec §2.4). The per-tet
 //! facet loop ([`Model::visit_tet_facets`], module [`tet`]) is the one kernel of the crate: the forces
 //! [`Model::tet_forces`] (generic over the scalar: `f64` gives forces, dual numbers the element
-//! tangent), the law-level element tangent, the fused explicit update [`Model::tet_update_in_place`] and the
-//! history update [`Model::update_histories`] all run it, and the global assembly
+//! tangent), the law-level element tangent, the fused explicit update
+//! [`Model::tet_update_in_place`] and the history update [`Model::update_histories`] all run it,
+//! and the global assembly
 //! [`Model::internal_forces_into`] (serial) or [`Model::internal_forces_par_into`] (rayon,
 //! bit-identical to the serial sum) runs it for every tet.
 //!

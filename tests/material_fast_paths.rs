@@ -14,9 +14,9 @@
 //! strain) for every effect combination, four parameter sets of the talk's table, element lengths
 //! with and without the snap-back guard, and three transition widths; the test checks that both
 //! the fast and the slow paths were taken; the in-place update of the explicit pass
-//! ([`FacetLaw::update_in_place`]) gives the same as `update`. Then explicit runs of a small prism in tension and in
-//! compression past the peak: the fused pass with the default law gives the same displacements and
-//! histories as with the reference law.
+//! ([`FacetLaw::update_in_place`]) gives the same as `update`. Then explicit runs of a small prism
+//! in tension and in compression past the peak: the fused pass with the default law gives the
+//! same displacements and histories as with the reference law.
 
 use ldpm::assembly::{DofConstraint, DofMapBuilder};
 use ldpm::dynamics::{

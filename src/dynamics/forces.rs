@@ -4,14 +4,14 @@
 //! - [`UpdateScheme::Separate`]: $f_{int}$ at $u^n$ with the committed histories
 //!   ([`Model::internal_forces_into`]), then the trial histories at $u^n$
 //!   ([`Model::update_histories`]), committed by a swap — the protocol the static solvers use;
-//! - [`UpdateScheme::Fused`] (default): one pass per tet that gathers its DOFs and $\epsilon_V$ once
-//!   and calls [`FacetLaw::update_in_place`] per facet; the returned stress, which lies on the path
-//!   of the new history, gives the forces (the explicit return mapping: stress and history updated
-//!   together, the history where it is stored). Both schemes give the same stress unless a branch
-//!   switches at that step (see [`Update`](crate::material::Update)); the fused pass evaluates
-//!   each facet law once instead of twice, which halves the cost of a step (the law evaluation is
-//!   ≈ 90 % of it; `examples/explicit_tension.rs`), and it reads and writes one history buffer
-//!   instead of two.
+//! - [`UpdateScheme::Fused`] (default): one pass per tet that gathers its DOFs and $\epsilon_V$
+//!   once and calls [`FacetLaw::update_in_place`] per facet; the returned stress, which lies on
+//!   the path of the new history, gives the forces (the explicit return mapping: stress and
+//!   history updated together, the history where it is stored). Both schemes give the same
+//!   stress unless a branch switches at that step (see [`Update`](crate::material::Update)); the
+//!   fused pass evaluates each facet law once instead of twice, which halves the cost of a step
+//!   (the law evaluation is ≈ 90 % of it; `examples/explicit_tension.rs`), and it reads and
+//!   writes one history buffer instead of two.
 //!
 //! Every pass runs the model's per-tet facet loop (`model::tet`): the force kernel
 //! [`Model::tet_forces`], the fused kernel [`Model::tet_update_in_place`] or the history kernel

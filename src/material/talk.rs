@@ -86,9 +86,8 @@
 //! is re-evaluated on the same curve with the new anchor — unless that would repeat the commit's
 //! own operations (the limit path at the same strain with the same damage offset), when the new
 //! anchor's stress is the value ([`Branch::value_after_commit`]; 93 % of the limit-path updates of
-//! `examples/explicit_tension.rs`). The per-facet pieces $K_s/\alpha$,
-//! $K_t-K_s/\alpha$ and the ellipse's constant terms are in [`TalkConsts`]; $x^{1}$ is not sent to
-//! `powf`.
+//! `examples/explicit_tension.rs`). The per-facet pieces $K_s/\alpha$, $K_t-K_s/\alpha$ and the
+//! ellipse's constant terms are in [`TalkConsts`]; $x^{1}$ is not sent to `powf`.
 
 use super::boundary::Ellipse;
 use super::effective::{Effective, Lengths, elastic_stress, safe_sqrt};
@@ -517,14 +516,14 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
             let [sm, sl] = if !Fr::ON {
                 [e.m * et_mod, e.l * et_mod]
             } else {
-                // ε is compared here, never used: its square against the squared bound
+                // ε only enters a bound here: compared squared, without its square root
                 let et = safe_sqrt(et2);
                 if et <= SHEAR_TINY {
                     if ts.anchor.path != Path::UnloadReload {
                         return None;
                     }
                     self.tiny_shear(e, &ts)
-                } else if self.shear_fast_squares(c, et2, eps2, e, &ts) {
+                } else if self.shear_fast_squares(c, et, et2, eps2, e, &ts) {
                     let y = ur_value(et, &self.shear_anchor(&ts), et_mod, None);
                     let r = y / et;
                     [e.m * r, e.l * r]
@@ -553,14 +552,16 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
     }
 
     /// [`Self::shear_fast`], and with `friction` the bound with the facet's own $\sigma_0(\omega)$,
-    /// from the squares $\epsilon_T^2,\epsilon^2$: the bound on $\epsilon$ (`onset_s`) is compared
-    /// squared, so the square root of $\epsilon^2$ is taken only for the per-facet bound. Squaring
-    /// moves the bound by at most an ulp, far inside its margin δ (module docs): the fast path is
-    /// still taken only where the straightforward evaluation lies on the same line.
+    /// from $\epsilon_T$ and the squares $\epsilon_T^2,\epsilon^2$: the bound on $\epsilon$
+    /// (`onset_s`) is compared squared, so the square root of $\epsilon^2$ is taken only for the
+    /// per-facet bound. Squaring moves the bound by at most an ulp, far inside its margin δ
+    /// (module docs): the fast path is still taken only where the straightforward evaluation lies
+    /// on the same line.
     #[inline(always)]
     fn shear_fast_squares(
         &self,
         c: &TalkConsts,
+        et: f64,
         et2: f64,
         eps2: f64,
         e: &FacetStrain<f64>,
@@ -575,7 +576,7 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> TalkLaw<Fr, Co, Fc> {
                 l.eps <= self.onset_factor * self.sigma0_of(c, &l, e)
             }
         } else {
-            safe_sqrt(et2) <= c.onset_s
+            et <= c.onset_s
         }
     }
 

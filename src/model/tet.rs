@@ -233,9 +233,9 @@ impl<L: FacetLaw> Model<L> {
 
     /// Fused force-and-history kernel of tet `t` (the explicit return mapping): one
     /// [`FacetLaw::update_in_place`] per facet commits the facet's history where it is stored
-    /// (`hist`: the tet's slice of all histories, indexed by the facet's slot in the tet) and gives
-    /// the stress whose forces go into `fe` (overwritten). Returns the number of facets whose branch
-    /// flag switched.
+    /// (`hist`: the tet's slice of all histories, indexed by the facet's slot in the tet) and
+    /// gives the stress whose forces go into `fe` (overwritten). Returns the number of facets
+    /// whose branch flag switched.
     #[inline]
     pub fn tet_update_in_place(
         &self,
