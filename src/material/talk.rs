@@ -895,18 +895,14 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> FacetLaw for TalkLaw<Fr, Co, Fc> {
         e: &FacetStrain<f64>,
         h: &Self::History,
     ) -> Update<Self::History> {
-        if !self.shortcuts {
-            return self.update_reference(c, e, h);
+        // one dispatch (shortcut, fused or reference update) for both forms
+        let mut history = *h;
+        let (stress, switched) = self.update_in_place(c, e, &mut history);
+        Update {
+            stress,
+            history,
+            switched,
         }
-        // inlined into the facet loop: the common elastic case costs a few multiplications
-        if let Some(stress) = self.elastic_update(c, e, h) {
-            return Update {
-                stress,
-                history: *h,
-                switched: false,
-            };
-        }
-        self.update_fused(c, e, h)
     }
 
     #[inline]
@@ -916,7 +912,8 @@ impl<Fr: Toggle, Co: Toggle, Fc: Toggle> FacetLaw for TalkLaw<Fr, Co, Fc> {
         e: &FacetStrain<f64>,
         h: &mut Self::History,
     ) -> ([f64; 3], bool) {
-        // the elastic shortcut leaves the history as it is: no write
+        // inlined into the facet loop: the common elastic case costs a few multiplications and
+        // leaves the history as it is (no write)
         if self.shortcuts
             && let Some(stress) = self.elastic_update(c, e, h)
         {
