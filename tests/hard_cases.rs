@@ -243,6 +243,44 @@ fn compression_sliding_platens_explicit_softens_below_half_the_peak() {
     assert!(o.control[i_peak] < 0.8 * o.control.last().unwrap());
 }
 
+const UC_IMPLICIT: &str = "examples/scenes/unconfined_compression_implicit_quick.toml";
+
+/// The peak of a run lies inside it and the load at its end has fallen below `fraction` of the
+/// peak: the run reached the softening branch.
+fn assert_softened(o: &Outcome, fraction: f64) {
+    assert_eq!(o.status, Status::Completed, "{}", o.reason);
+    let last = *o.load.last().unwrap();
+    assert!(last < fraction * o.peak, "{last} vs peak {}", o.peak);
+    let i_peak = o.load.iter().position(|&l| l == o.peak).unwrap();
+    assert!(o.control[i_peak] < 0.95 * o.control.last().unwrap());
+}
+
+/// Row "unconfined compression, bonded platens", implicit dynamics: the shipped scene
+/// (`unconfined_compression_implicit_quick.toml`, Newmark trapezoidal rule, 9.5 mm/s) passes the
+/// shortening where the static steppers stop (0.01 mm, 7.7 kN, linear) with Newton solves of the
+/// equations of motion, peaks and softens. Measured: peak 25.2 kN at 0.041 mm, 19.9 kN (79 %) at
+/// 0.045 mm (the explicit solver: 22.9 kN at 0.036 mm).
+#[test]
+fn compression_bonded_platens_implicit_dynamics_reaches_the_softening_branch() {
+    let o = structural_run(UC_IMPLICIT, "bonded-implicit", &[]);
+    assert_softened(&o, 0.9);
+    // far beyond the static stop: three times its load
+    assert!(o.peak > 3.0 * 7.69e3, "{}", o.peak);
+}
+
+/// Row "unconfined compression, sliding platens, to 50 % of the peak", implicit dynamics: the
+/// same cube with sliding platens, 9.5 mm/s, to 0.0315 mm. Measured: peak 10.5 kN at 0.024 mm,
+/// below half of it from 0.031 mm (the explicit solver: 9.0 kN at 0.017 mm).
+#[test]
+fn compression_sliding_platens_implicit_dynamics_softens_below_half_the_peak() {
+    let o = structural_run(
+        UC_IMPLICIT,
+        "sliding-implicit",
+        &["experiment.platens=sliding", "experiment.target=0.0315"],
+    );
+    assert_softened(&o, 0.5);
+}
+
 const CONFINED_QUICK: &str = "examples/scenes/confined_compression_quick.toml";
 
 /// Row "strong confinement, static": oedometric compression of the quick cube under displacement
@@ -575,6 +613,21 @@ fn path_constraint_key_is_validated() {
     assert!(
         e.is_err(),
         "a static key accepted with the explicit stepper"
+    );
+    // the arc-length's own key: refused by name with displacement control, which has none
+    let e = Scene::parse_with(
+        &text,
+        "uc.toml",
+        &[
+            "solver.stepper=displacement".into(),
+            "solver.path_constraint=dissipation".into(),
+        ],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("path_constraint") && e.contains("arc_length"),
+        "{e}"
     );
 }
 

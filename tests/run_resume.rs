@@ -1,6 +1,6 @@
-//! Interrupted runs lose nothing: checkpoints and bit-identical resume (static and explicit),
-//! SIGTERM, SIGINT and SIGKILL of the `ldpm` binary, refusal of a changed scene, and identical
-//! outputs with one and two threads.
+//! Interrupted runs lose nothing: checkpoints and bit-identical resume (static, implicit and
+//! explicit), SIGTERM, SIGINT and SIGKILL of the `ldpm` binary, refusal of a changed scene, and
+//! identical outputs with one and two threads.
 //!
 //! Every comparison of `response.csv` is byte for byte: the file is written in shortest round-trip
 //! form, so equal bytes mean equal `f64` values in every row, and anything less than an exact
@@ -163,6 +163,19 @@ fn an_explicit_run_interrupted_and_resumed_equals_the_uninterrupted_one() {
         &["experiment.target=0.01", "output.checkpoint_every=25"],
         90,
         "explicit",
+    );
+}
+
+#[test]
+fn an_implicit_run_interrupted_and_resumed_equals_the_uninterrupted_one() {
+    // The quick cube past the static stop (0.01 mm): the interruption falls among the cut-backs
+    // and small steps there, so the velocity, the acceleration and the step size must all come
+    // back exactly.
+    interrupt_and_resume(
+        "unconfined_compression_implicit_quick",
+        &["experiment.target=0.0105", "output.checkpoint_every=4"],
+        9,
+        "implicit",
     );
 }
 

@@ -459,21 +459,31 @@ impl ReducedMass {
     }
 }
 
-/// The dense reduced mass $T^TMT$ (for tests and small checks).
-pub fn dense_reduced_mass(mass: &NodalMass, map: &DofMap) -> DMatrix<f64> {
-    let nr = map.n_reduced();
-    let mut out = DMatrix::zeros(nr, nr);
+/// The nonzeros of the reduced mass $T^TMT$ as `(row, column, value)`, sorted by column, then row
+/// (each node block $T_i^TM_iT_i$ summed in; an entry appears once).
+pub fn reduced_mass_entries(mass: &NodalMass, map: &DofMap) -> Vec<(usize, usize, f64)> {
+    let mut acc = std::collections::BTreeMap::<(usize, usize), f64>::new();
     for i in 0..mass.n_nodes() {
         let m = mass.block(i);
         for a in 0..6 {
             for (ra, ca) in map.row(6 * i + a) {
                 for b in 0..6 {
                     for (rb, cb) in map.row(6 * i + b) {
-                        out[(ra, rb)] += ca * m[a][b] * cb;
+                        *acc.entry((rb, ra)).or_insert(0.0) += ca * m[a][b] * cb;
                     }
                 }
             }
         }
+    }
+    acc.into_iter().map(|((c, r), v)| (r, c, v)).collect()
+}
+
+/// The dense reduced mass $T^TMT$ (for tests and small checks).
+pub fn dense_reduced_mass(mass: &NodalMass, map: &DofMap) -> DMatrix<f64> {
+    let nr = map.n_reduced();
+    let mut out = DMatrix::zeros(nr, nr);
+    for (r, c, v) in reduced_mass_entries(mass, map) {
+        out[(r, c)] = v;
     }
     out
 }

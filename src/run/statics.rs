@@ -35,10 +35,10 @@ use crate::scene::tables::{
 use crate::solve::lattice::{Control, ControlDof, LatticeProblem};
 use crate::solve::{
     ArcLength, ArcLengthOptions, AttemptFailure, COST_RULE_RESTART, Convergence,
-    DisplacementControl, DisplacementControlOptions, Driver, DriverOptions, IncrementRecord,
-    InitialStep, KrylovOptions, KrylovRefactor, Observer, PathConstraint, PathSwitch, RunReport,
-    SignRule, SolveError, SolverState, StaticProblem, Stepper, StopReason, TangentPolicy,
-    Termination,
+    DisplacementControl, DisplacementControlOptions, Driver, DriverOptions, ImplicitDynamics,
+    IncrementRecord, Inertial, InitialStep, KrylovOptions, KrylovRefactor, NewmarkOptions,
+    Observer, PathConstraint, PathSwitch, RunReport, SignRule, SolveError, SolverState,
+    StaticProblem, Stepper, StopReason, TangentPolicy, Termination,
 };
 use std::path::Path;
 
@@ -163,6 +163,8 @@ struct RunObserver<'a, L: FacetLaw> {
     stepper_state: Vec<f64>,
     cadence: Cadence,
     non_finite: Option<NonFinite>,
+    /// Implicit dynamics: $\dot\lambda$ (the rows get time and kinetic energy).
+    implicit_rate: Option<f64>,
     _law: std::marker::PhantomData<L>,
 }
 
@@ -271,6 +273,9 @@ impl<L: FacetLaw> Observer<Problem<L>> for RunObserver<'_, L> {
             r.times.krylov_iterations as f64,
             r.times.jacobians as f64,
         ]);
+        if let Some(rate) = self.implicit_rate {
+            v.extend([r.lambda / rate, p.kinetic_energy()]);
+        }
         let res = self.outputs.row(v).and_then(|_| {
             self.outputs
                 .snapshot(r.increment, r.lambda, &model.tess, u, &self.fields, false)
@@ -310,6 +315,32 @@ fn prescribed_rate(setup: &Setup) -> Option<f64> {
     let rate = setup.control_of(setup.dofs.u_hat(), &[]);
     (rate != 0.0 && rate.is_finite()).then_some(rate)
 }
+
+/// The stepper columns of a static run's `response.csv`.
+const STATIC_COLUMNS: [&str; 8] = [
+    "iterations",
+    "residual",
+    "switched",
+    "dissipated",
+    "factorizations",
+    "solves",
+    "krylov_iterations",
+    "jacobians",
+];
+
+/// The implicit run's: the static ones, then time (s) and kinetic energy (N·mm).
+const IMPLICIT_COLUMNS: [&str; 10] = [
+    "iterations",
+    "residual",
+    "switched",
+    "dissipated",
+    "factorizations",
+    "solves",
+    "krylov_iterations",
+    "jacobians",
+    "time",
+    "kinetic_energy",
+];
 
 /// Runs the setup with law `law` statically.
 pub fn run<L: FacetLaw + 'static>(
@@ -355,16 +386,11 @@ pub fn run_from<L: FacetLaw + 'static>(
         setup,
         model.law.name(),
         out,
-        &[
-            "iterations",
-            "residual",
-            "switched",
-            "dissipated",
-            "factorizations",
-            "solves",
-            "krylov_iterations",
-            "jacobians",
-        ],
+        if s.stepper == StepperName::Implicit {
+            &IMPLICIT_COLUMNS[..]
+        } else {
+            &STATIC_COLUMNS[..]
+        },
         resume,
     )?;
     summary.brittle_facets = super::BrittleFacets::of(&model);
@@ -443,6 +469,34 @@ pub fn run_from<L: FacetLaw + 'static>(
         max_increments: s.max_increments.unwrap_or(2000),
         load_drop: s.load_drop,
     };
+    // Implicit dynamics: λ moves at v_c / c' with c' the control rate of the prescribed pattern
+    // (the explicit run's rate, without its ramp: the start is quasi-static, see
+    // solve::implicit), and the problem gets the cell masses.
+    let mut implicit_rate = None;
+    if s.stepper == StepperName::Implicit {
+        let Some(prate) = prescribed_rate(setup) else {
+            let reason = "stepper = \"implicit\": the control does not follow the prescribed \
+                          displacements: control a platen or a prescribed region"
+                .to_string();
+            fail(&mut summary, &mut outputs, reason)?;
+            return Ok(summary);
+        };
+        let v_control = s
+            .velocity
+            .unwrap_or_else(|| target.abs() / s.duration.unwrap_or(0.01));
+        let masses = crate::dynamics::NodalMass::new(
+            &p.sys.model.tess,
+            s.density.unwrap_or(2.4e-9),
+            crate::dynamics::MassLumping::Block,
+        )
+        .map_err(|e| e.to_string())
+        .and_then(|m| p.set_mass(&m).map_err(|e| e.to_string()));
+        if let Err(e) = masses {
+            fail(&mut summary, &mut outputs, format!("the masses: {e}"))?;
+            return Ok(summary);
+        }
+        implicit_rate = Some((v_control / prate.abs()).copysign(target / prate));
+    }
     let fields = FacetFields::new(&p.sys.model);
     let mut obs = RunObserver::<L> {
         setup,
@@ -462,6 +516,7 @@ pub fn run_from<L: FacetLaw + 'static>(
         stepper_state: Vec::new(),
         cadence: Cadence::new(&setup.scene.output),
         non_finite: None,
+        implicit_rate,
         _law: std::marker::PhantomData,
     };
     let (done_iterations, done_cutbacks) = match resume {
@@ -525,6 +580,39 @@ pub fn run_from<L: FacetLaw + 'static>(
                 },
                 ..Default::default()
             });
+            sync_stepper::<Problem<L>, _>(&mut stepper, &mut obs.stepper_state, resume)?;
+            match ended(&state, target, obs.direction, s.load_drop).filter(|_| resume.is_some()) {
+                Some(r) => stop = r,
+                None => {
+                    let driver = Driver::new(DriverOptions {
+                        termination: termination(target),
+                        ..Default::default()
+                    });
+                    let rep = driver.run(&mut p, &mut stepper, &mut state, &mut [&mut obs]);
+                    stop = rep.stop.clone();
+                    reports.push(rep);
+                }
+            }
+        }
+        StepperName::Implicit => {
+            let lambda_rate = implicit_rate.expect("set up above for the implicit stepper");
+            let lambda_target = target / prescribed_rate(setup).expect("checked above");
+            let mut stepper = ImplicitDynamics::new(
+                NewmarkOptions {
+                    gamma: s.newmark_gamma.unwrap_or(0.5),
+                    lambda_rate,
+                    damping: s.damping.unwrap_or(0.0),
+                },
+                DisplacementControl::new(DisplacementControlOptions {
+                    dlambda: s.initial_step.unwrap_or(0.02) * lambda_target,
+                    max_ratio,
+                    tangent: tangent(s),
+                    convergence: convergence(s),
+                    path_switch: path_switch(s),
+                    lambda_stop: Some(lambda_target),
+                    ..Default::default()
+                }),
+            );
             sync_stepper::<Problem<L>, _>(&mut stepper, &mut obs.stepper_state, resume)?;
             match ended(&state, target, obs.direction, s.load_drop).filter(|_| resume.is_some()) {
                 Some(r) => stop = r,

@@ -64,6 +64,11 @@ pub const SCENES: &[(&str, &str, &str)] = &[
         include_str!("../../examples/scenes/unconfined_compression_explicit_quick.toml"),
     ),
     (
+        "unconfined_compression_implicit_quick",
+        "30 mm cube, bonded platens, implicit dynamics at 9.5 mm/s past the peak (test size, ~3 min)",
+        include_str!("../../examples/scenes/unconfined_compression_implicit_quick.toml"),
+    ),
+    (
         "biaxial_plate",
         "200 × 200 × 50 mm plate (Kupfer et al. 1969), stress ratio in [experiment] ratio, static",
         include_str!("../../examples/scenes/biaxial_plate.toml"),

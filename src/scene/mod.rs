@@ -40,7 +40,8 @@
 //! displacement and its target, CMOD, nominal stress and strain factors, unloading–reloading
 //! cycles); and, with defaults, `[solver]` (stepper, Jacobian backend, linear solver, tolerances,
 //! step sizes, tangent policy, sign rule, path switch; explicit: velocity, damping, mass scaling,
-//! safety factor) and `[output]` (VTU cadence, plots). See [`tables`].
+//! safety factor; implicit: the static keys of its Newton increments with velocity, damping,
+//! density and Newmark γ) and `[output]` (VTU cadence, plots). See [`tables`].
 //!
 //! `[mesh] workbench = "DIR/name"` runs on an existing Chrono Workbench mesh (see
 //! [`crate::io::workbench`]) instead of generating particles: `[specimen]` still describes the shape
@@ -686,7 +687,10 @@ impl Scene {
             }
         }
         let s = &self.solver;
-        if s.stepper == tables::StepperName::Explicit {
+        if matches!(
+            s.stepper,
+            tables::StepperName::Explicit | tables::StepperName::Implicit
+        ) {
             if s.velocity.is_none() {
                 let d = s.duration.unwrap_or(0.01);
                 let v = t.loading.target.abs() / d;

@@ -24,6 +24,7 @@
 //! | `safety` | (0, 1] | a fraction of the stable step; small values are bounded by the step estimate |
 //! | `density` | [1e-10, 2.5e-8] t/mm³ | 0.1 to 25 g/cm³: lighter than any foam concrete to denser than any solid |
 //! | `ramp_steps` | ≤ `[limits] max_explicit_steps` | steps of the velocity ramp, counted in the step estimate |
+//! | `newmark_gamma` | [0.5, 1] (implicit) | with β = (γ + ½)²/4 the Newmark rule is unconditionally stable for γ ≥ ½; beyond 1 its first-order damping swamps the response |
 //! | forces, displacements, `control.scale`, `ratio`, `stress_per_load`, `strain_per_control` | nonzero, magnitude in [1e-100, 1e100] | scales of the load pattern and of the columns: λ and the squared norms of the arc-length constraint (|q̂|² summed over up to 10⁹ DOFs) stay normal f64 |
 //! | `target`, `cycles` | magnitude in [1e-12, 1] × `control.scale` × the specimen's largest dimension | checked by the scene: a control displacement beyond the specimen's size is outside the small-displacement kinematics, one below 10⁻¹² of it below the rounding of the coordinates |
 //! | `explicit_every` | ≥ 1 | a row every N steps |
@@ -216,6 +217,8 @@ pub enum StepperName {
     ArcLength,
     Displacement,
     Explicit,
+    /// Implicit dynamics (Newmark) on the static machinery, [`crate::solve::implicit`].
+    Implicit,
 }
 
 impl StepperName {
@@ -224,6 +227,7 @@ impl StepperName {
             StepperName::ArcLength => "arc_length",
             StepperName::Displacement => "displacement",
             StepperName::Explicit => "explicit",
+            StepperName::Implicit => "implicit",
         }
     }
 }
@@ -487,6 +491,10 @@ pub struct SolverTable {
     /// Explicit: steps of the velocity ramp, default 500.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ramp_steps: Option<usize>,
+    /// Implicit: Newmark γ in [0.5, 1] with β = (γ + 1/2)²/4 (default 0.5, the trapezoidal rule;
+    /// above 0.5 dissipative in the high frequencies).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub newmark_gamma: Option<f64>,
 }
 
 /// `[output]`.
@@ -786,61 +794,71 @@ impl SolverTable {
         {
             return Err((T, "safety".into(), format!("{s} must be in (0, 1]")));
         }
-        let explicit = self.stepper == StepperName::Explicit;
-        let statics: [(&str, bool); 20] = [
-            ("duals", self.duals.is_some()),
-            ("element_access", self.element_access.is_some()),
-            ("symbolic_reuse", self.symbolic_reuse.is_some()),
-            ("ordering", self.ordering.is_some()),
-            ("lu", self.lu.is_some()),
-            ("jacobian", self.jacobian.is_some()),
-            ("element_mode", self.element_mode.is_some()),
-            ("coloring", self.coloring.is_some()),
-            ("linear", self.linear.is_some()),
-            ("tangent", self.tangent.is_some()),
+        if let Some(g) = self.newmark_gamma
+            && !(g.is_finite() && (0.5..=1.0).contains(&g))
+        {
+            return Err((
+                T,
+                "newmark_gamma".into(),
+                format!("{g} must be in [0.5, 1]"),
+            ));
+        }
+        use StepperName::{ArcLength as A, Displacement as D, Explicit as X, Implicit as I};
+        // The steppers each key applies to: the Newton solves of the static steppers and of the
+        // implicit one's time steps, the dynamics of the explicit and implicit ones.
+        const NEWTON: &[StepperName] = &[A, D, I];
+        const DYNAMIC: &[StepperName] = &[X, I];
+        let keys: [(&str, bool, &[StepperName]); 28] = [
+            ("duals", self.duals.is_some(), NEWTON),
+            ("element_access", self.element_access.is_some(), NEWTON),
+            ("symbolic_reuse", self.symbolic_reuse.is_some(), NEWTON),
+            ("ordering", self.ordering.is_some(), NEWTON),
+            ("lu", self.lu.is_some(), NEWTON),
+            ("jacobian", self.jacobian.is_some(), NEWTON),
+            ("element_mode", self.element_mode.is_some(), NEWTON),
+            ("coloring", self.coloring.is_some(), NEWTON),
+            ("linear", self.linear.is_some(), NEWTON),
+            ("tangent", self.tangent.is_some(), NEWTON),
             (
                 "krylov_max_iterations",
                 self.krylov_max_iterations.is_some(),
+                NEWTON,
             ),
-            ("krylov_tolerance", self.krylov_tolerance.is_some()),
-            ("krylov_refactor", self.krylov_refactor.is_some()),
-            ("factor_precision", self.factor_precision.is_some()),
-            ("tolerance", self.tolerance.is_some()),
-            ("correction_tolerance", self.correction_tolerance.is_some()),
-            ("max_iterations", self.max_iterations.is_some()),
-            ("sign_rule", self.sign_rule.is_some()),
-            ("path_switch", self.path_switch.is_some()),
-            ("path_constraint", self.path_constraint.is_some()),
+            ("krylov_tolerance", self.krylov_tolerance.is_some(), NEWTON),
+            ("krylov_refactor", self.krylov_refactor.is_some(), NEWTON),
+            ("factor_precision", self.factor_precision.is_some(), NEWTON),
+            ("tolerance", self.tolerance.is_some(), NEWTON),
+            (
+                "correction_tolerance",
+                self.correction_tolerance.is_some(),
+                NEWTON,
+            ),
+            ("max_iterations", self.max_iterations.is_some(), NEWTON),
+            ("sign_rule", self.sign_rule.is_some(), &[A]),
+            ("path_switch", self.path_switch.is_some(), NEWTON),
+            ("path_constraint", self.path_constraint.is_some(), &[A]),
+            ("velocity", self.velocity.is_some(), DYNAMIC),
+            ("duration", self.duration.is_some(), DYNAMIC),
+            ("damping", self.damping.is_some(), DYNAMIC),
+            ("density", self.density.is_some(), DYNAMIC),
+            ("mass_scaling", self.mass_scaling.is_some(), &[X]),
+            ("safety", self.safety.is_some(), &[X]),
+            ("ramp_steps", self.ramp_steps.is_some(), &[X]),
+            ("newmark_gamma", self.newmark_gamma.is_some(), &[I]),
         ];
-        let dynamics: [(&str, bool); 7] = [
-            ("velocity", self.velocity.is_some()),
-            ("duration", self.duration.is_some()),
-            ("damping", self.damping.is_some()),
-            ("mass_scaling", self.mass_scaling.is_some()),
-            ("safety", self.safety.is_some()),
-            ("density", self.density.is_some()),
-            ("ramp_steps", self.ramp_steps.is_some()),
-        ];
-        let (wrong, kind) = if explicit {
-            (&statics[..], "a static stepper")
-        } else {
-            (&dynamics[..], "stepper = \"explicit\"")
-        };
-        if let Some((k, _)) = wrong.iter().find(|(_, given)| *given) {
+        if let Some((k, _, to)) = keys
+            .iter()
+            .find(|(_, given, to)| *given && !to.contains(&self.stepper))
+        {
+            let names: Vec<String> = to.iter().map(|s| format!("\"{}\"", s.name())).collect();
             return Err((
                 T,
                 (*k).into(),
                 format!(
-                    "applies only to {kind} (stepper = \"{}\")",
+                    "applies only to stepper = {} (stepper = \"{}\")",
+                    names.join(" or "),
                     self.stepper.name()
                 ),
-            ));
-        }
-        if self.stepper != StepperName::ArcLength && self.sign_rule.is_some() {
-            return Err((
-                T,
-                "sign_rule".into(),
-                "applies only to stepper = \"arc_length\"".into(),
             ));
         }
         if self.element_mode.is_some()
@@ -937,8 +955,8 @@ impl ExperimentTable {
 
 /// Why cycles are refused with the arc-length and the explicit stepper (see [`crate::run::statics`]).
 pub const CYCLES_NEED_DISPLACEMENT: &str = "unloading–reloading cycles need stepper = \"displacement\": \
-     unloading from a damaged state leaves the path the arc-length follows, and the explicit loading \
-     is a velocity ramp";
+     unloading from a damaged state leaves the path the arc-length follows, and the explicit and \
+     implicit loadings are a constant velocity";
 
 /// Checks `[loading]` against the platens, supports and stepper of the scene: names resolve,
 /// values are finite, the control is well defined, the stepper can drive this loading.
@@ -1037,13 +1055,15 @@ pub fn check_loading(
             );
         }
     }
-    if stepper == StepperName::Explicit && !l.forces.is_empty() {
+    if matches!(stepper, StepperName::Explicit | StepperName::Implicit) && !l.forces.is_empty() {
         return err(
             "loading",
             "forces",
-            "stepper = \"explicit\" drives prescribed displacements; forces on platens are not \
-             supported there (use [[loading.displacements]])"
-                .into(),
+            format!(
+                "stepper = \"{}\" drives prescribed displacements at a velocity; forces on \
+                 platens are not supported there (use [[loading.displacements]])",
+                stepper.name()
+            ),
         );
     }
     let c = &l.control;

@@ -157,6 +157,33 @@ pub struct LatticeProblem<L: FacetLaw, B: JacobianBackend<System<L>>, S: LinearS
     local: Option<(Vec<f64>, f64)>,
     /// The tangent's pattern by rows, for the parallel product (built at its first use).
     rows: Option<RowSlots>,
+    /// Implicit dynamics: the reduced mass in the pattern and the current step's terms.
+    inertia: Option<Box<InertiaTerms>>,
+}
+
+/// The reduced mass $M_r$ on the tangent's pattern and the inertial terms of one implicit step,
+/// $M_r(k(u-\tilde u)+b)$ in the residual and $kM_r$ in the tangent
+/// ([`super::implicit::Inertial`]).
+#[derive(Clone, Debug)]
+struct InertiaTerms {
+    rows: Vec<usize>,
+    cols: Vec<usize>,
+    slots: Vec<usize>,
+    vals: Vec<f64>,
+    k: f64,
+    u_tilde: Vec<f64>,
+    b: Vec<f64>,
+    w: Vec<f64>,
+    kinetic: f64,
+}
+
+impl InertiaTerms {
+    fn mul(&self, x: &[f64], y: &mut [f64]) {
+        y.fill(0.0);
+        for i in 0..self.vals.len() {
+            y[self.rows[i]] += self.vals[i] * x[self.cols[i]];
+        }
+    }
 }
 
 impl<L, B, S> LatticeProblem<L, B, S>
@@ -214,6 +241,7 @@ where
             dual_full: vec![DualSVec64::from_re(0.0); nf],
             local: None,
             rows: None,
+            inertia: None,
             values: vec![0.0; sys.pattern().nnz()],
             trial: committed.clone(),
             committed,
@@ -289,6 +317,42 @@ where
         Ok(())
     }
 
+    /// Gives the problem the masses of implicit dynamics ([`super::implicit`]): the reduced mass
+    /// $M_r=T^TMT$ of `mass` on this DOF map, placed in the tangent's pattern (every entry of a
+    /// node block lies in it, since the node's DOFs meet in each of its tets). The inertial terms
+    /// stay off until [`super::implicit::Inertial::set_inertia`] sets them.
+    pub fn set_mass(&mut self, mass: &crate::dynamics::NodalMass) -> Result<(), SolveError> {
+        let entries = crate::dynamics::mass::reduced_mass_entries(mass, &self.sys.dofs);
+        let pattern = self.sys.pattern();
+        let n = self.sys.n_unknowns();
+        let mut t = InertiaTerms {
+            rows: Vec::with_capacity(entries.len()),
+            cols: Vec::with_capacity(entries.len()),
+            slots: Vec::with_capacity(entries.len()),
+            vals: Vec::with_capacity(entries.len()),
+            k: 0.0,
+            u_tilde: vec![0.0; n],
+            b: vec![0.0; n],
+            w: vec![0.0; n],
+            kinetic: 0.0,
+        };
+        for (r, c, v) in entries {
+            let slot = pattern.slot(r, c).ok_or_else(|| SolveError::Problem {
+                reason: format!(
+                    "the mass entry ({}, {}) lies outside the tangent's pattern",
+                    crate::dynamics::mass::reduced_dof_name(&self.sys.dofs, r),
+                    crate::dynamics::mass::reduced_dof_name(&self.sys.dofs, c)
+                ),
+            })?;
+            t.rows.push(r);
+            t.cols.push(c);
+            t.slots.push(slot);
+            t.vals.push(v);
+        }
+        self.inertia = Some(Box::new(t));
+        Ok(())
+    }
+
     /// Committed facet histories.
     pub fn histories(&self) -> &[L::History] {
         &self.committed
@@ -348,6 +412,16 @@ where
                 .sum()
         };
         self.measures = Measures { load, control };
+        if let Some(m) = self.inertia.as_deref_mut()
+            && m.k != 0.0
+        {
+            for i in 0..u.len() {
+                m.w[i] = m.k * (u[i] - m.u_tilde[i]) + m.b[i];
+            }
+            for i in 0..m.vals.len() {
+                out[m.rows[i]] += m.vals[i] * m.w[m.cols[i]];
+            }
+        }
         Ok(())
     }
 
@@ -366,6 +440,13 @@ where
                 &mut self.values,
             )
             .map_err(jacobian)?;
+        if let Some(m) = self.inertia.as_deref()
+            && m.k != 0.0
+        {
+            for i in 0..m.vals.len() {
+                self.values[m.slots[i]] += m.k * m.vals[i];
+            }
+        }
         self.qhat.copy_from_slice(self.sys.load());
         if self.pattern_tets.is_empty() {
             return Ok(());
@@ -542,5 +623,57 @@ where
 
     fn restore(&mut self, snap: &Self::Snapshot) {
         self.committed.clone_from(snap);
+    }
+}
+
+impl<L, B, S> super::implicit::Inertial for LatticeProblem<L, B, S>
+where
+    L: FacetLaw,
+    B: JacobianBackend<System<L>>,
+    S: LinearSolver + FactorReport,
+{
+    fn set_inertia(&mut self, k: f64, u_tilde: &[f64], b: &[f64]) -> Result<(), SolveError> {
+        let n = self.sys.n_unknowns();
+        let m = self
+            .inertia
+            .as_deref_mut()
+            .ok_or_else(|| SolveError::Problem {
+                reason: "implicit dynamics needs the masses (LatticeProblem::set_mass)".into(),
+            })?;
+        if u_tilde.len() != n || b.len() != n {
+            return Err(SolveError::Problem {
+                reason: format!("set_inertia: vectors must have {n} entries"),
+            });
+        }
+        if !(k.is_finite() && k >= 0.0) {
+            return Err(SolveError::Problem {
+                reason: format!("set_inertia: k = {k:e} must be finite and >= 0"),
+            });
+        }
+        m.k = k;
+        m.u_tilde.copy_from_slice(u_tilde);
+        m.b.copy_from_slice(b);
+        Ok(())
+    }
+
+    fn mass_mul(&self, x: &[f64], y: &mut [f64]) {
+        match self.inertia.as_deref() {
+            Some(m) => m.mul(x, y),
+            None => y.fill(0.0),
+        }
+    }
+
+    fn set_velocity(&mut self, v: &[f64]) {
+        if let Some(m) = self.inertia.as_deref_mut() {
+            let mut e = 0.0;
+            for i in 0..m.vals.len() {
+                e += v[m.rows[i]] * m.vals[i] * v[m.cols[i]];
+            }
+            m.kinetic = 0.5 * e;
+        }
+    }
+
+    fn kinetic_energy(&self) -> f64 {
+        self.inertia.as_deref().map_or(0.0, |m| m.kinetic)
     }
 }

@@ -47,6 +47,7 @@ pub mod constraint;
 pub mod convergence;
 pub mod dissipation;
 pub mod driver;
+pub mod implicit;
 pub mod lattice;
 pub mod newton;
 pub mod observe;
@@ -62,6 +63,7 @@ pub use dissipation::EnergyIncrement;
 pub use driver::{
     CutBack, Driver, DriverOptions, RunReport, StepReport, Stepper, StopReason, Termination,
 };
+pub use implicit::{ImplicitDynamics, Inertial, NewmarkOptions};
 pub use newton::{DisplacementControl, DisplacementControlOptions};
 pub use observe::{AttemptFailure, CsvObserver, IncrementRecord, Observer, PhaseTimes, Recorder};
 pub use problem::{DeterminantSign, FactorWork, Measures, StaticProblem};
