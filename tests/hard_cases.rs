@@ -258,8 +258,8 @@ fn assert_softened(o: &Outcome, fraction: f64) {
 /// Row "unconfined compression, bonded platens", implicit dynamics: the shipped scene
 /// (`unconfined_compression_implicit_quick.toml`, Newmark trapezoidal rule, 9.5 mm/s) passes the
 /// shortening where the static steppers stop (0.01 mm, 7.7 kN, linear) with Newton solves of the
-/// equations of motion, peaks and softens. Measured: peak 25.2 kN at 0.041 mm, 19.9 kN (79 %) at
-/// 0.045 mm (the explicit solver: 22.9 kN at 0.036 mm).
+/// equations of motion, peaks and softens. Measured: peak 25.4 kN at 0.0415 mm, 19.8 kN (78 %)
+/// at 0.045 mm (the explicit solver at the same velocity: 22.9 kN at 0.036 mm).
 #[test]
 fn compression_bonded_platens_implicit_dynamics_reaches_the_softening_branch() {
     let o = structural_run(UC_IMPLICIT, "bonded-implicit", &[]);
@@ -269,8 +269,8 @@ fn compression_bonded_platens_implicit_dynamics_reaches_the_softening_branch() {
 }
 
 /// Row "unconfined compression, sliding platens, to 50 % of the peak", implicit dynamics: the
-/// same cube with sliding platens, 9.5 mm/s, to 0.0315 mm. Measured: peak 10.5 kN at 0.024 mm,
-/// below half of it from 0.031 mm (the explicit solver: 9.0 kN at 0.017 mm).
+/// same cube with sliding platens, 9.5 mm/s, to 0.0315 mm. Measured: peak 8.98 kN at 0.0164 mm,
+/// 35 N (0.4 %) at 0.0315 mm (the explicit solver: 9.02 kN at 0.0168 mm).
 #[test]
 fn compression_sliding_platens_implicit_dynamics_softens_below_half_the_peak() {
     let o = structural_run(

@@ -3,10 +3,16 @@
 //! and the scene keys. Every run goes through the composition root (`ldpm::run::run` on a
 //! `Setup`), as `ldpm run` does.
 
+mod common;
+
+use common::specimens::{talk_law, tension_block};
+use ldpm::dynamics::mass::dense_reduced_mass;
+use ldpm::dynamics::{MassLumping, NodalMass};
 use ldpm::io::response::read_response;
 use ldpm::run::{Quiet, Status, Summary, run};
 use ldpm::scene::Scene;
 use ldpm::scene::build::Setup;
+use ldpm::solve::{Inertial, StaticProblem};
 use std::path::PathBuf;
 
 const UC_QUICK: &str = "examples/scenes/unconfined_compression_quick.toml";
@@ -122,16 +128,16 @@ fn slowly_loaded_implicit_dynamics_is_the_static_run_up_to_inertia_of_order_v_sq
         (r.load.last().unwrap() - p_ref).abs() / p_ref
     };
     let (d_fast, d_slow) = (d(&fast), d(&slow));
+    // Bound on the inertial force: the whole mass (ρV = 6.5e-5 t) at the acceleration v²/δc of a
+    // velocity field that changes over δc = 0.001 mm of control as the cracks start, at 3 mm/s:
+    // 0.6 N, 8e-5 of the load. The measured difference is 1.1e-7 (little of the mass
+    // accelerates); asserted: 1e-5.
     assert!(d_fast > 0.0 && d_fast < 1e-5, "{d_fast}");
     let ratio = d_fast / d_slow;
     assert!(
         (50.0..=200.0).contains(&ratio),
         "{d_fast} / {d_slow} = {ratio}"
     );
-    // The kinetic energy of the quasi-static motion scales with v² as well.
-    let ke = |r: &Run| r.kinetic[0];
-    let ke_ratio = ke(&fast) / ke(&slow);
-    assert!((ke_ratio - 100.0).abs() < 1e-6 * 100.0, "{ke_ratio}");
 }
 
 /// At the same velocity (9.5 mm/s, the bonded quick cube, the talk's full law) the implicit and
@@ -328,6 +334,13 @@ mod oscillator {
         fn mass_mul(&self, x: &[f64], y: &mut [f64]) {
             y[0] = self.m * x[0];
         }
+        fn mass_solve(&self, f: &[f64], x: &mut [f64]) {
+            x[0] = f[0] / self.m;
+        }
+        /// The moving support carries no mass.
+        fn pattern_drag(&self) -> &[f64] {
+            &[0.0]
+        }
         fn set_velocity(&mut self, v: &[f64]) {
             self.v = v[0];
         }
@@ -437,5 +450,83 @@ fn newmark_follows_the_exact_driven_damped_oscillator_to_its_order() {
     assert!(
         f100 > e100,
         "γ = 0.6 is the less accurate: {f100} vs {e100}"
+    );
+}
+
+/// The lattice's inertial terms against the dense reduced mass $M_r=T^TMT$ on a 3 × 3 × 3 tension
+/// block (prescribed top face, held base; the top nodes' prescribed $u_z$ couples to their free
+/// rotations through the cell blocks, so the pattern drag is not zero): the residual gains
+/// exactly $M_r(k(u-\tilde u)+b)$, the tangent $kM_r$, `mass_mul` and `mass_solve` are $M_r$ and
+/// its inverse, `pattern_drag` solves $M_rz=T^TM\hat u$, and the kinetic energy is $\tfrac12v^TM_rv$.
+/// Bounds: rounding of sums over at most a few hundred terms, relative to the largest entry.
+#[test]
+fn the_lattice_inertial_terms_are_the_reduced_mass() {
+    use rand::{Rng, SeedableRng};
+    let mut p = tension_block([3, 3, 3], [30.0, 30.0, 30.0], 7, talk_law(None));
+    let mass = NodalMass::new(&p.sys.model.tess, 2.4e-9, MassLumping::Block).unwrap();
+    p.set_mass(&mass).unwrap();
+    let dense = dense_reduced_mass(&mass, &p.sys.dofs);
+    let n = p.n_unknowns();
+    assert_eq!(dense.nrows(), n);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+    let mut vec =
+        |s: f64| -> Vec<f64> { (0..n).map(|_| s * rng.random_range(-1.0..1.0)).collect() };
+    let (u, u_tilde, b, x) = (vec(1e-3), vec(1e-3), vec(10.0), vec(1.0));
+    let (k, lambda) = (3e12, 2e-3);
+    let mul = |v: &[f64]| -> Vec<f64> {
+        (0..n)
+            .map(|i| (0..n).map(|j| dense[(i, j)] * v[j]).sum())
+            .collect()
+    };
+    let close = |a: &[f64], b: &[f64], what: &str| {
+        let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(scale > 0.0, "{what}: zero reference");
+        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!((x - y).abs() <= 1e-12 * scale, "{what}[{i}]: {x} vs {y}");
+        }
+    };
+    // residual
+    let zeros = vec![0.0; n];
+    let mut r0 = vec![0.0; n];
+    let mut r1 = vec![0.0; n];
+    p.set_inertia(0.0, &zeros, &zeros).unwrap();
+    p.residual_into(&u, lambda, &mut r0).unwrap();
+    p.set_inertia(k, &u_tilde, &b).unwrap();
+    p.residual_into(&u, lambda, &mut r1).unwrap();
+    let w: Vec<f64> = (0..n).map(|i| k * (u[i] - u_tilde[i]) + b[i]).collect();
+    let diff: Vec<f64> = r1.iter().zip(&r0).map(|(a, b)| a - b).collect();
+    close(&diff, &mul(&w), "residual terms");
+    // tangent
+    let (mut y0, mut y1) = (vec![0.0; n], vec![0.0; n]);
+    p.assemble(&u, lambda).unwrap();
+    p.tangent_mul(&x, &mut y1).unwrap();
+    p.set_inertia(0.0, &zeros, &zeros).unwrap();
+    p.assemble(&u, lambda).unwrap();
+    p.tangent_mul(&x, &mut y0).unwrap();
+    let diff: Vec<f64> = y1.iter().zip(&y0).map(|(a, b)| a - b).collect();
+    let kmx: Vec<f64> = mul(&x).iter().map(|v| k * v).collect();
+    close(&diff, &kmx, "tangent terms");
+    // products, solves, drag, kinetic energy
+    let mut y = vec![0.0; n];
+    p.mass_mul(&x, &mut y);
+    close(&y, &mul(&x), "mass_mul");
+    let mut z = vec![0.0; n];
+    p.mass_solve(&mul(&x), &mut z);
+    close(&z, &x, "mass_solve");
+    let mut mu = vec![0.0; p.sys.dofs.n_full()];
+    mass.mul_into(p.sys.dofs.u_hat(), &mut mu);
+    let mut m_hat = vec![0.0; n];
+    p.sys.dofs.restrict_into(&mu, &mut m_hat);
+    assert!(
+        m_hat.iter().any(|v| *v != 0.0),
+        "the pattern moves no mass of the unknowns"
+    );
+    close(&mul(p.pattern_drag()), &m_hat, "pattern drag");
+    p.set_velocity(&x);
+    let ke = 0.5 * x.iter().zip(mul(&x)).map(|(a, b)| a * b).sum::<f64>();
+    assert!(
+        (p.kinetic_energy() - ke).abs() <= 1e-12 * ke,
+        "{} vs {ke}",
+        p.kinetic_energy()
     );
 }

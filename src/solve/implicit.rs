@@ -2,18 +2,20 @@
 //! see "Why" below).
 //!
 //! Equations of motion of the unknowns $u$ (reduced DOFs, [`StaticProblem`]'s vectors), with the
-//! prescribed pattern moving at a constant rate $\dot\lambda$ (so $\ddot\lambda=0$ and the platens
-//! carry no inertial load into the unknowns' equations):
-//! $$M_r\ddot u+\zeta M_r\dot u+R(u,\lambda)=0,\qquad \lambda(t)=\dot\lambda\,t,$$
-//! with $R$ the static residual, $M_r=T^TMT$ the reduced mass (`dynamics::mass`) and $C=\zeta M_r$
-//! mass-proportional damping (`[solver] damping`, the explicit solver's ζ).
+//! prescribed pattern moving at a constant rate $\dot\lambda$, $\lambda(t)=\dot\lambda\,t$ (so
+//! $\ddot\lambda=0$: the pattern adds no inertial force to the unknowns' equations):
+//! $$M_r\ddot u+\zeta\big(M_r\dot u+\dot\lambda\,\hat m\big)+R(u,\lambda)=0,$$
+//! with $R$ the static residual, $M_r=T^TMT$ the reduced mass and $\hat m=T^TM\hat u$
+//! (`dynamics::mass`, as in the explicit solver), and $C=\zeta M$ mass-proportional damping of the
+//! absolute velocity (`[solver] damping`, the explicit solver's ζ). With
+//! $z=M_r^{-1}\hat m$ ([`Inertial::pattern_drag`]) the damping force is $\zeta M_r(\dot u+\dot\lambda z)$.
 //!
 //! Newmark (β, γ) over a step $\Delta t=\Delta\lambda/\dot\lambda$:
 //! $$\tilde u=u_n+\Delta t\,v_n+\Delta t^2(\tfrac12-\beta)a_n,\qquad \tilde v=v_n+\Delta t(1-\gamma)a_n,$$
 //! $$a_{n+1}=\frac{u_{n+1}-\tilde u}{\beta\Delta t^2},\qquad v_{n+1}=\tilde v+\gamma\Delta t\,a_{n+1}.$$
 //! Inserted in the equation of motion, $u_{n+1}$ solves the *static-like* problem
-//! $$R(u,\lambda_{n+1})+M_r\big(k\,(u-\tilde u)+\zeta\tilde v\big)=0,\qquad
-//! k=\frac{1+\zeta\gamma\Delta t}{\beta\Delta t^2},$$
+//! $$R(u,\lambda_{n+1})+M_r\big(k\,(u-\tilde u)+b\big)=0,\qquad
+//! k=\frac{1+\zeta\gamma\Delta t}{\beta\Delta t^2},\quad b=\zeta(\tilde v+\dot\lambda z),$$
 //! whose tangent is $K_T+kM_r$. The problem adds these terms ([`Inertial::set_inertia`]); the
 //! increment itself is one [`DisplacementControl`] attempt (its predictor, Newton iterations,
 //! convergence tests, jump guard and path switch at the converged point). The driver's cut-backs
@@ -26,20 +28,31 @@
 //! rule: second order, no numerical dissipation, like the explicit central differences it is
 //! compared with. $\gamma>\tfrac12$ damps the high frequencies (first order), which also damps
 //! the fast motion of a failing specimen: on the bonded quick cube at 9.5 mm/s, $\gamma=0.6$ kept
-//! the load rising to 30.9 kN at 0.06 mm where $\gamma=\tfrac12$ peaks at 25.2 kN at 0.041 mm and
-//! softens, and the explicit solver peaks at 22.9 kN at 0.036 mm (`docs/hard-cases.md`).
+//! the load rising to 30.9 kN at 0.06 mm where $\gamma=\tfrac12$ peaks at 25.2–25.4 kN at
+//! 0.041 mm and softens, and the explicit solver peaks at 22.9 kN at 0.036 mm
+//! (`docs/hard-cases.md`).
 //!
 //! Start: the unknowns move with the elastic quasi-static rate $v_0=\dot\lambda\,K_0^{-1}\hat q$
-//! (computed with the initial tangent in [`Stepper::initial_size`]) and $a_0=-\zeta v_0$, the
-//! acceleration the equation of motion gives there ($R=0$ at the initial state; without damping
-//! $a_0=0$): the run starts without the impact a platen suddenly moving at $\dot\lambda$ against a
-//! specimen at rest would give.
+//! (computed with the initial tangent in [`Stepper::initial_size`]) and
+//! $a_0=-\zeta(v_0+\dot\lambda z)-M_r^{-1}R_0$, the acceleration the equation of motion gives there
+//! ($R_0$ the initial out-of-balance, zero unless supports prescribe values; without damping
+//! $a_0=-M_r^{-1}R_0$): the run starts without the impact a platen suddenly moving at $\dot\lambda$
+//! against a specimen at rest would give.
+//!
+//! What the outputs measure: the load is the problem's static one (the reaction $f_{int}$ on the
+//! prescribed pattern), without the inertial and damping forces of the prescribed DOFs' own
+//! masses; [`Inertial::kinetic_energy`] counts the unknowns' motion $\tfrac12v^TM_rv$ only. The
+//! explicit solver's load and kinetic energy include both, so at the same velocity the two differ by
+//! these terms (small in quasi-static loading: the platen masses move at constant speed).
+//!
+//! After a run the problem keeps the last step's inertial terms; `set_inertia(0.0, ..)` switches
+//! them off before static use.
 //!
 //! Why. A static stepper follows a sequence of equilibria; where facets soften faster than their
 //! surroundings can unload (local snap-backs, `docs/hard-cases.md`), there is no equilibrium near
 //! the last one at the next value of any global control, and the static run stops. With inertia
-//! the step always has a solution for $\Delta t$ small enough ($kM_r$ dominates the negative
-//! stiffness), and the local snap-back becomes what it physically is: a fast event whose
+//! the step has a solution for $\Delta t$ small enough ($kM_r$ dominates the negative
+//! stiffness; the cut-backs reached it in every case measured), and the local snap-back becomes what it physically is: a fast event whose
 //! kinetic energy the damping and the dissipative integrator remove. At low $\dot\lambda$ the
 //! response tends to the quasi-static one (checked against displacement control in
 //! `tests/implicit_dynamics.rs`). This is what the implicit LDPM solvers of the 2026 multi-code
@@ -60,6 +73,13 @@ pub trait Inertial: StaticProblem {
 
     /// $y=M_rx$. Allocation-free.
     fn mass_mul(&self, x: &[f64], y: &mut [f64]);
+
+    /// $x=M_r^{-1}f$. Allocation-free.
+    fn mass_solve(&self, f: &[f64], x: &mut [f64]);
+
+    /// $z=M_r^{-1}T^TM\hat u$: with it the damping force of the absolute motion on the unknowns
+    /// is $\zeta M_r(v+\dot\lambda z)$ (zero where the pattern moves no mass the unknowns share).
+    fn pattern_drag(&self) -> &[f64];
 
     /// Records the committed velocity of the unknowns (for [`Inertial::kinetic_energy`] and the
     /// outputs).
@@ -100,6 +120,8 @@ pub struct ImplicitDynamics {
     u_tilde: Vec<f64>,
     v_tilde: Vec<f64>,
     b: Vec<f64>,
+    /// $z$ of [`Inertial::pattern_drag`], read at `prepare`.
+    drag: Vec<f64>,
     /// Whether `v` holds the state (set by `initial_size` or a restore).
     started: bool,
 }
@@ -114,6 +136,7 @@ impl ImplicitDynamics {
             u_tilde: Vec::new(),
             v_tilde: Vec::new(),
             b: Vec::new(),
+            drag: Vec::new(),
             started: false,
         }
     }
@@ -170,15 +193,16 @@ impl<P: Inertial> Stepper<P> for ImplicitDynamics {
     fn prepare(&mut self, p: &P) {
         <DisplacementControl as Stepper<P>>::prepare(&mut self.inner, p);
         let n = p.n_unknowns();
-        for v in [
-            &mut self.v,
-            &mut self.a,
-            &mut self.u_tilde,
-            &mut self.v_tilde,
-            &mut self.b,
-        ] {
+        for v in [&mut self.u_tilde, &mut self.v_tilde, &mut self.b] {
             v.resize(n, 0.0);
         }
+        // A restored state keeps its length (checked at the first attempt).
+        if !self.started {
+            self.v.resize(n, 0.0);
+            self.a.resize(n, 0.0);
+        }
+        self.drag.clear();
+        self.drag.extend_from_slice(p.pattern_drag());
     }
 
     /// The inner first step, and the quasi-static start $v_0=\dot\lambda K_0^{-1}\hat q$,
@@ -198,11 +222,14 @@ impl<P: Inertial> Stepper<P> for ImplicitDynamics {
             *v *= self.options.lambda_rate;
         }
         check_finite("initial velocity", &self.v)?;
-        // The acceleration the equation of motion gives at the start (R = 0 there):
-        // M_r a_0 = −ζ M_r v_0.
-        for (a, v) in self.a.iter_mut().zip(&self.v) {
-            *a = -self.options.damping * v;
+        // The acceleration the equation of motion gives at the start:
+        // M_r a_0 = −R_0 − ζ M_r (v_0 + λ̇ z).
+        p.mass_solve(&state.residual, &mut self.a);
+        let (zeta, rate) = (self.options.damping, self.options.lambda_rate);
+        for i in 0..self.a.len() {
+            self.a[i] = -self.a[i] - zeta * (self.v[i] + rate * self.drag[i]);
         }
+        check_finite("initial acceleration", &self.a)?;
         self.started = true;
         p.set_velocity(&self.v);
         self.inner.initial_size(p, state, times)
@@ -221,6 +248,15 @@ impl<P: Inertial> Stepper<P> for ImplicitDynamics {
                 reason: "implicit dynamics: no initial velocity (initial_size was not run and \
                          no checkpoint restored one)"
                     .into(),
+            });
+        }
+        if self.v.len() != state.u.len() || self.drag.len() != state.u.len() {
+            return Err(SolveError::Problem {
+                reason: format!(
+                    "implicit dynamics: a velocity of {} entries for {} unknowns",
+                    self.v.len(),
+                    state.u.len()
+                ),
             });
         }
         let o = self.options;
@@ -247,18 +283,23 @@ impl<P: Inertial> Stepper<P> for ImplicitDynamics {
         for i in 0..self.v.len() {
             self.u_tilde[i] = state.u[i] + dt * self.v[i] + dt * dt * (0.5 - beta) * self.a[i];
             self.v_tilde[i] = self.v[i] + dt * (1.0 - o.gamma) * self.a[i];
-            self.b[i] = o.damping * self.v_tilde[i];
+            self.b[i] = o.damping * (self.v_tilde[i] + o.lambda_rate * self.drag[i]);
         }
         p.set_inertia(k, &self.u_tilde, &self.b)?;
         // The predictor's out-of-balance at the start of the step includes the inertial terms.
         state.evaluate_residual(p)?;
         let report = self.inner.attempt(p, state, size, variant, times)?;
+        // The new acceleration into `b` and velocity into `v_tilde` (scratch by now), committed
+        // only when finite.
         for i in 0..self.v.len() {
             let a = (state.u[i] - self.u_tilde[i]) / (beta * dt * dt);
-            self.a[i] = a;
-            self.v[i] = self.v_tilde[i] + o.gamma * dt * a;
+            self.b[i] = a;
+            self.v_tilde[i] += o.gamma * dt * a;
         }
-        check_finite("velocity", &self.v)?;
+        check_finite("acceleration", &self.b)?;
+        check_finite("velocity", &self.v_tilde)?;
+        self.a.copy_from_slice(&self.b);
+        self.v.copy_from_slice(&self.v_tilde);
         p.set_velocity(&self.v);
         Ok(report)
     }
@@ -296,11 +337,11 @@ impl<P: Inertial> Stepper<P> for ImplicitDynamics {
             .ok_or_else(|| bad("no inner word count".into()))? as usize;
         let rest = w.len() - 1 - ni;
         let n = rest / 2;
-        if rest % 2 != 0 || (!self.v.is_empty() && n != self.v.len()) {
+        if rest % 2 != 0 || (!self.u_tilde.is_empty() && n != self.u_tilde.len()) {
             return Err(bad(format!(
                 "{rest} words of velocity and acceleration, expected {} (two of the problem's \
                  unknowns)",
-                2 * self.v.len()
+                2 * self.u_tilde.len()
             )));
         }
         self.v.resize(n, 0.0);

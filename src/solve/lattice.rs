@@ -175,6 +175,10 @@ struct InertiaTerms {
     b: Vec<f64>,
     w: Vec<f64>,
     kinetic: f64,
+    /// $M_r^{-1}$ by block elimination.
+    inverse: crate::dynamics::ReducedMass,
+    /// $z=M_r^{-1}T^TM\hat u$.
+    drag: Vec<f64>,
 }
 
 impl InertiaTerms {
@@ -325,6 +329,17 @@ where
         let entries = crate::dynamics::mass::reduced_mass_entries(mass, &self.sys.dofs);
         let pattern = self.sys.pattern();
         let n = self.sys.n_unknowns();
+        let dofs = &self.sys.dofs;
+        let inverse =
+            crate::dynamics::ReducedMass::new(mass, dofs).map_err(|e| SolveError::Problem {
+                reason: format!("the reduced mass: {e}"),
+            })?;
+        let mut mu = vec![0.0; dofs.n_full()];
+        mass.mul_into(dofs.u_hat(), &mut mu);
+        let mut m_hat = vec![0.0; n];
+        dofs.restrict_into(&mu, &mut m_hat);
+        let mut drag = vec![0.0; n];
+        inverse.solve_into(&m_hat, &mut drag);
         let mut t = InertiaTerms {
             rows: Vec::with_capacity(entries.len()),
             cols: Vec::with_capacity(entries.len()),
@@ -335,6 +350,8 @@ where
             b: vec![0.0; n],
             w: vec![0.0; n],
             kinetic: 0.0,
+            inverse,
+            drag,
         };
         for (r, c, v) in entries {
             let slot = pattern.slot(r, c).ok_or_else(|| SolveError::Problem {
@@ -661,6 +678,17 @@ where
             Some(m) => m.mul(x, y),
             None => y.fill(0.0),
         }
+    }
+
+    fn mass_solve(&self, f: &[f64], x: &mut [f64]) {
+        match self.inertia.as_deref() {
+            Some(m) => m.inverse.solve_into(f, x),
+            None => x.fill(0.0),
+        }
+    }
+
+    fn pattern_drag(&self) -> &[f64] {
+        self.inertia.as_deref().map_or(&[], |m| &m.drag)
     }
 
     fn set_velocity(&mut self, v: &[f64]) {
