@@ -368,6 +368,53 @@ fn ended(
     crate::solve::driver::load_dropped(state, load_drop)
 }
 
+/// The stepper's state: restored from the checkpoint, or the fresh stepper's.
+fn sync_stepper<P: StaticProblem, S: Stepper<P>>(
+    stepper: &mut S,
+    obs_state: &mut Vec<f64>,
+    resume: Option<&Checkpoint>,
+) -> Result<(), RunError> {
+    match resume {
+        Some(c) => stepper
+            .restore_state_words(obs_state)
+            .map_err(|e| section_err(c, "stepper", e.to_string()).into()),
+        None => {
+            obs_state.clear();
+            stepper.state_words(obs_state);
+            Ok(())
+        }
+    }
+}
+
+/// A run of one loading segment to `termination`'s target (the arc-length and the implicit
+/// stepper's runs): the stepper's state synchronized with the checkpoint, nothing to do when a
+/// resumed run had already ended, otherwise the driver. Returns why the segment ended.
+fn one_segment<L: FacetLaw, S: Stepper<Problem<L>>>(
+    p: &mut Problem<L>,
+    stepper: &mut S,
+    state: &mut SolverState,
+    obs: &mut RunObserver<'_, L>,
+    resume: Option<&Checkpoint>,
+    termination: Termination,
+    reports: &mut Vec<RunReport>,
+) -> Result<StopReason, RunError> {
+    sync_stepper::<Problem<L>, _>(stepper, &mut obs.stepper_state, resume)?;
+    let target = termination.target_control.unwrap_or(f64::INFINITY);
+    if let Some(r) =
+        ended(state, target, obs.direction, termination.load_drop).filter(|_| resume.is_some())
+    {
+        return Ok(r);
+    }
+    let driver = Driver::new(DriverOptions {
+        termination,
+        ..Default::default()
+    });
+    let rep = driver.run(p, stepper, state, &mut [obs]);
+    let stop = rep.stop.clone();
+    reports.push(rep);
+    Ok(stop)
+}
+
 /// Runs the setup with law `law` statically, from the start or from the checkpoint `resume`.
 pub fn run_from<L: FacetLaw + 'static>(
     setup: &Setup,
@@ -542,23 +589,6 @@ pub fn run_from<L: FacetLaw + 'static>(
     let mut reports: Vec<RunReport> = Vec::new();
     let mut stop = StopReason::TargetReached;
     let resumed_segment = resume.map(|_| obs.segment);
-    // The stepper's state: restored from the checkpoint, or the fresh stepper's.
-    fn sync_stepper<P: StaticProblem, S: Stepper<P>>(
-        stepper: &mut S,
-        obs_state: &mut Vec<f64>,
-        resume: Option<&Checkpoint>,
-    ) -> Result<(), RunError> {
-        match resume {
-            Some(c) => stepper
-                .restore_state_words(obs_state)
-                .map_err(|e| section_err(c, "stepper", e.to_string()).into()),
-            None => {
-                obs_state.clear();
-                stepper.state_words(obs_state);
-                Ok(())
-            }
-        }
-    }
     match s.stepper {
         StepperName::ArcLength => {
             let mut stepper = ArcLength::new(ArcLengthOptions {
@@ -580,19 +610,15 @@ pub fn run_from<L: FacetLaw + 'static>(
                 },
                 ..Default::default()
             });
-            sync_stepper::<Problem<L>, _>(&mut stepper, &mut obs.stepper_state, resume)?;
-            match ended(&state, target, obs.direction, s.load_drop).filter(|_| resume.is_some()) {
-                Some(r) => stop = r,
-                None => {
-                    let driver = Driver::new(DriverOptions {
-                        termination: termination(target),
-                        ..Default::default()
-                    });
-                    let rep = driver.run(&mut p, &mut stepper, &mut state, &mut [&mut obs]);
-                    stop = rep.stop.clone();
-                    reports.push(rep);
-                }
-            }
+            stop = one_segment(
+                &mut p,
+                &mut stepper,
+                &mut state,
+                &mut obs,
+                resume,
+                termination(target),
+                &mut reports,
+            )?;
         }
         StepperName::Implicit => {
             let lambda_rate = implicit_rate.expect("set up above for the implicit stepper");
@@ -613,19 +639,15 @@ pub fn run_from<L: FacetLaw + 'static>(
                     ..Default::default()
                 }),
             );
-            sync_stepper::<Problem<L>, _>(&mut stepper, &mut obs.stepper_state, resume)?;
-            match ended(&state, target, obs.direction, s.load_drop).filter(|_| resume.is_some()) {
-                Some(r) => stop = r,
-                None => {
-                    let driver = Driver::new(DriverOptions {
-                        termination: termination(target),
-                        ..Default::default()
-                    });
-                    let rep = driver.run(&mut p, &mut stepper, &mut state, &mut [&mut obs]);
-                    stop = rep.stop.clone();
-                    reports.push(rep);
-                }
-            }
+            stop = one_segment(
+                &mut p,
+                &mut stepper,
+                &mut state,
+                &mut obs,
+                resume,
+                termination(target),
+                &mut reports,
+            )?;
         }
         StepperName::Displacement | StepperName::Explicit => {
             let mut stepper = DisplacementControl::new(DisplacementControlOptions {

@@ -261,14 +261,7 @@ impl<P: Inertial> Stepper<P> for ImplicitDynamics {
         }
         let o = self.options;
         // The step the inner attempt will take (it may shorten it to land on its stop).
-        let dlambda = match self.inner.options.lambda_stop {
-            Some(l)
-                if (l - state.lambda) * size > 0.0 && (state.lambda + size - l) * size > 0.0 =>
-            {
-                l - state.lambda
-            }
-            _ => size,
-        };
+        let (dlambda, _) = self.inner.landing_step(state.lambda, size);
         let dt = dlambda / o.lambda_rate;
         if !(dt.is_finite() && dt > 0.0) {
             return Err(SolveError::Problem {

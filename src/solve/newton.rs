@@ -153,6 +153,19 @@ impl DisplacementControl {
     }
 }
 
+impl DisplacementControl {
+    /// The step an attempt of size `dlambda` from `lambda` takes and the load factor it ends
+    /// at: shortened to land on `lambda_stop` exactly instead of stepping over it.
+    pub fn landing_step(&self, lambda: f64, dlambda: f64) -> (f64, f64) {
+        match self.options.lambda_stop {
+            Some(l) if (l - lambda) * dlambda > 0.0 && (lambda + dlambda - l) * dlambda > 0.0 => {
+                (l - lambda, l)
+            }
+            _ => (dlambda, lambda + dlambda),
+        }
+    }
+}
+
 impl<P: StaticProblem> Stepper<P> for DisplacementControl {
     fn name(&self) -> &'static str {
         "displacement-control"
@@ -226,15 +239,7 @@ impl<P: StaticProblem> Stepper<P> for DisplacementControl {
         if self.d0 == 0.0 {
             self.d0 = dlambda.abs();
         }
-        // Land on the stop instead of stepping over it.
-        let (dlambda, lt) = match self.options.lambda_stop {
-            Some(l)
-                if (l - st.lambda) * dlambda > 0.0 && (st.lambda + dlambda - l) * dlambda > 0.0 =>
-            {
-                (l - st.lambda, l)
-            }
-            _ => (dlambda, st.lambda + dlambda),
-        };
+        let (dlambda, lt) = self.landing_step(st.lambda, dlambda);
         let k = st.increment + 1;
         self.tan.refresh(p, &st.u, st.lambda, times, k, 0)?;
         let has_r0 = st.residual.iter().any(|&x| x != 0.0);
