@@ -52,11 +52,12 @@
 //! surroundings can unload (local snap-backs, `docs/hard-cases.md`), there is no equilibrium near
 //! the last one at the next value of any global control, and the static run stops. With inertia
 //! the step has a solution for $\Delta t$ small enough ($kM_r$ dominates the negative
-//! stiffness; the cut-backs reached it in every case measured), and the local snap-back becomes what it physically is: a fast event whose
-//! kinetic energy the damping and the dissipative integrator remove. At low $\dot\lambda$ the
-//! response tends to the quasi-static one (checked against displacement control in
-//! `tests/implicit_dynamics.rs`). This is what the implicit LDPM solvers of the 2026 multi-code
-//! comparison do (spec §9); the talk itself compares its static solver with the explicit one only.
+//! stiffness; the cut-backs reached it in every case measured), and the local snap-back becomes
+//! what it physically is: a fast event whose kinetic energy the cracking, the damping and (for
+//! $\gamma>\tfrac12$) the integrator dissipate. At low $\dot\lambda$ the response tends to the
+//! quasi-static one (checked against displacement control in `tests/implicit_dynamics.rs`).
+//! Implicit solvers are among those the 2026 multi-code LDPM comparison benchmarks (spec §9); the
+//! talk itself compares its static solver with the explicit one only.
 
 use super::driver::{StepReport, Stepper};
 use super::newton::DisplacementControl;
