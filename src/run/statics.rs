@@ -519,7 +519,8 @@ pub fn run_from<L: FacetLaw + 'static>(
     // Implicit dynamics: λ moves at v_c / c' with c' the control rate of the prescribed pattern
     // (the explicit run's rate, without its ramp: the start is quasi-static, see
     // solve::implicit), and the problem gets the cell masses.
-    let mut implicit_rate = None;
+    // (λ̇, λ at the target) of an implicit run.
+    let mut implicit = None;
     if s.stepper == StepperName::Implicit {
         let Some(prate) = prescribed_rate(setup) else {
             let reason = "stepper = \"implicit\": the control does not follow the prescribed \
@@ -542,7 +543,11 @@ pub fn run_from<L: FacetLaw + 'static>(
             fail(&mut summary, &mut outputs, format!("the masses: {e}"))?;
             return Ok(summary);
         }
-        implicit_rate = Some((v_control / prate.abs()).copysign(target / prate));
+        let lambda_target = target / prate;
+        implicit = Some((
+            (v_control / prate.abs()).copysign(lambda_target),
+            lambda_target,
+        ));
     }
     let fields = FacetFields::new(&p.sys.model);
     let mut obs = RunObserver::<L> {
@@ -563,7 +568,7 @@ pub fn run_from<L: FacetLaw + 'static>(
         stepper_state: Vec::new(),
         cadence: Cadence::new(&setup.scene.output),
         non_finite: None,
-        implicit_rate,
+        implicit_rate: implicit.map(|(rate, _)| rate),
         _law: std::marker::PhantomData,
     };
     let (done_iterations, done_cutbacks) = match resume {
@@ -621,8 +626,8 @@ pub fn run_from<L: FacetLaw + 'static>(
             )?;
         }
         StepperName::Implicit => {
-            let lambda_rate = implicit_rate.expect("set up above for the implicit stepper");
-            let lambda_target = target / prescribed_rate(setup).expect("checked above");
+            let (lambda_rate, lambda_target) =
+                implicit.expect("set up above for the implicit stepper");
             let mut stepper = ImplicitDynamics::new(
                 NewmarkOptions {
                     gamma: s.newmark_gamma.unwrap_or(0.5),
