@@ -330,6 +330,72 @@ fn confined_compression_hardens_statically_and_stops_typed_with_fracture_on() {
     assert!(*f.strain.last().unwrap() < 0.016);
 }
 
+const HYDROSTATIC_QUICK: &str = "examples/scenes/hydrostatic_compression_quick.toml";
+
+/// Row "strong confinement, static, friction on": hydrostatic compression of the quick cube (faces
+/// x+, y+, z+ pushed in by the same displacement, the opposite faces held normal to themselves),
+/// displacement control, all effects on.
+/// - Law A (Cusatis 2011, `chrono_demo`), whose friction raises the shear limit with the
+///   confinement: the run reaches 4 % strain per axis (12 % volumetric) with the pressure growing
+///   in every increment; the tangent falls below 60 % of the elastic one at yield (pore collapse of
+///   the compressive branch) and stiffens again by half of that or more as the lattice compacts.
+/// - The talk's law with its unconfined-compression set: the compressive normal branch alone
+///   hardens to the same target; with fracture and friction on the run stops typed at the onset
+///   of compressive yield (the pressure within 80–100 % of $\bar\sigma_c$, where the facets' shear
+///   strength starts to fall with the confinement,
+///   `talk_shear_strength_falls_beyond_compressive_yield_while_law_a_friction_raises_it`), with
+///   its outputs intact.
+#[test]
+fn hydrostatic_compression_hardens_with_law_a_friction_and_the_talk_law_stops_at_yield() {
+    let check_hardening = |c: &Outcome, what: &str| {
+        assert_eq!(c.status, Status::Completed, "{what}: {}", c.reason);
+        let n = c.stress.len();
+        assert!((c.strain[n - 1] - 0.04).abs() <= 1e-9, "{what}: {}", c.strain[n - 1]);
+        for w in c.stress.windows(2) {
+            assert!(w[1] > w[0], "{what}: pressure fell: {w:?}");
+        }
+        let e0 = c.stress[0] / c.strain[0];
+        let tangents: Vec<f64> = (1..n)
+            .map(|i| (c.stress[i] - c.stress[i - 1]) / (c.strain[i] - c.strain[i - 1]))
+            .collect();
+        let min = tangents.iter().copied().fold(f64::INFINITY, f64::min);
+        let end = *tangents.last().unwrap();
+        println!(
+            "hydrostatic, {what}: {:.1} MPa at {:.3} per axis; elastic {e0:.0} MPa, smallest tangent \
+             {min:.0} MPa, final {end:.0} MPa",
+            c.stress[n - 1],
+            c.strain[n - 1]
+        );
+        assert!(min > 0.0 && min < 0.6 * e0, "{what}: {min} vs {e0}");
+        assert!(end > 1.5 * min, "{what}: {end} vs {min}");
+    };
+    let a = structural_run(
+        HYDROSTATIC_QUICK,
+        "hydrostatic-law-a",
+        &[
+            "material.law=\"cusatis2011\"",
+            "material.params=\"chrono_demo\"",
+            "loading.target=1.2",
+        ],
+    );
+    check_hardening(&a, "Law A, all effects");
+    let c = structural_run(
+        HYDROSTATIC_QUICK,
+        "hydrostatic-talk-compression",
+        &["material.effects=[\"compression\"]", "loading.target=1.2"],
+    );
+    check_hardening(&c, "talk, compression only");
+
+    let f = structural_run(HYDROSTATIC_QUICK, "hydrostatic-talk-full", &[]);
+    assert_eq!(f.status, Status::Stopped, "{}", f.reason);
+    assert!(f.reason.contains("no equilibrium"), "{}", f.reason);
+    let sc = TalkParams::builtin("unconfined_compression")
+        .unwrap()
+        .sigma_c0;
+    let last = *f.stress.last().unwrap();
+    assert!(last > 0.8 * sc && last <= sc, "{last} MPa vs sigma_c {sc}");
+}
+
 /// The talk's unconfined-compression set in units scaled by `ls` (length) and `ss` (stress).
 fn scaled(ls: f64, ss: f64) -> TalkParams {
     let mut p = TalkParams::builtin("unconfined_compression").unwrap();
@@ -745,4 +811,64 @@ fn softening_ratio_is_the_steeper_softening_modulus_over_the_elastic_one() {
         })
         .unwrap();
     assert_eq!(no_fracture.softening_ratio(&c), None);
+}
+
+/// Largest shear stress $|\sigma_M|$ of one facet (length `l` mm) held at the normal strain
+/// `en` (per-tet volumetric strain `en`, the isotropic state) and sheared from $\epsilon_M=0$ to
+/// `et_max` in 400 steps, after compressing it along $\epsilon_M=0$ in 100 steps.
+fn confined_shear_peak<L: FacetLaw>(law: &L, l: f64, en: f64, et_max: f64) -> f64 {
+    let path = [strain(0.0, 0.0, 0.0), strain(en, 0.0, en), strain(en, et_max, en)];
+    let mut pts = polyline(&path[..2], 100);
+    pts.extend(polyline(&path[1..], 400));
+    let rec = run_path(law, l, &pts).unwrap();
+    rec.iter().map(|r| r.stress[1].abs()).fold(0.0, f64::max)
+}
+
+/// Why the talk's law does not harden under confinement with its shear on, at one facet: the
+/// compressive shear limit is the ellipse $\sigma_0(\omega)$ read in the direction of the strain,
+/// $\tau_0=\sigma_0(\omega)\sqrt\alpha\cos\omega$ (spec §3.3, "the ellipse lowers the shear strength at
+/// high confinement"). Held at a normal strain $-r\,\bar\sigma_c/E$ and sheared, a facet of the talk's
+/// unconfined-compression set carries at most the ellipse's $\sigma_T$ at $\sigma_N=-r\bar\sigma_c$ for
+/// small $r$ (within the transition blend's 3 %: the blend rounds the corner of the limit path);
+/// beyond the compressive yield strain ($r>1$: the facet yields in compression before it is
+/// sheared, with $\omega\to-\pi/2$ and $\tau_0\to0$ at small $\epsilon_M$) its shear strength falls as
+/// the confinement grows, to about half of $\sigma_s$ at $r=2$. Law A's friction (Cusatis 2011, `chrono_demo`) raises it with the confinement.
+#[test]
+fn talk_shear_strength_falls_beyond_compressive_yield_while_law_a_friction_raises_it() {
+    let p = TalkParams::builtin("unconfined_compression").unwrap();
+    let law = talk(p.clone());
+    let (e, sc, st) = (p.e0, p.sigma_c0, p.sigma_t);
+    let ss = st * p.sigma_s_over_sigma_t;
+    let shear_to = 4.0 * ss / (p.alpha * e);
+    // below yield: the ellipse sigma_T^2 = ss^2/(st sc) (st - sN)(sN + sc) at sN = -r sc
+    for r in [0.0, 0.25, 0.5] {
+        let peak = confined_shear_peak(&law, 3.0, -r * sc / e, shear_to);
+        let sn = r * sc;
+        let ellipse = (ss * ss / (st * sc) * (st + sn) * (sc - sn)).sqrt();
+        println!("talk, r = {r}: shear peak {peak:.3} MPa, ellipse {ellipse:.3} MPa");
+        assert!((peak - ellipse).abs() <= 0.03 * ellipse, "r {r}: {peak} vs {ellipse}");
+    }
+    // beyond yield: falling with the confinement
+    let beyond: Vec<f64> = [1.01, 1.1, 1.5, 2.0]
+        .iter()
+        .map(|r| confined_shear_peak(&law, 3.0, -r * sc / e, shear_to))
+        .collect();
+    println!("talk, r = 1.01, 1.1, 1.5, 2: shear peaks {beyond:?} MPa (sigma_s {ss})");
+    for w in beyond.windows(2) {
+        assert!(w[1] < 0.95 * w[0], "{beyond:?}");
+    }
+    assert!(beyond[3] < 0.6 * ss, "{beyond:?}");
+
+    let q = ldpm::material::CusatisParams::builtin("chrono_demo").unwrap();
+    let a = ldpm::material::Cusatis2011::<On, On, On>::new(q.clone()).unwrap();
+    let qs = q.sigma_t * q.sigma_s_over_sigma_t;
+    let peaks: Vec<f64> = [0.0, 0.25, 0.5, 0.75, 1.0]
+        .iter()
+        .map(|r| confined_shear_peak(&a, 3.0, -r * sc / q.e0, 4.0 * qs / (q.alpha * q.e0)))
+        .collect();
+    println!("Law A, sigma_N = 0 .. -{sc} MPa: shear peaks {peaks:?} MPa (sigma_s {qs})");
+    assert!((peaks[0] - qs).abs() <= 1e-6 * qs, "{peaks:?}");
+    for w in peaks.windows(2) {
+        assert!(w[1] > 1.1 * w[0], "{peaks:?}");
+    }
 }
