@@ -350,7 +350,11 @@ fn hydrostatic_compression_hardens_with_law_a_friction_and_the_talk_law_stops_at
     let check_hardening = |c: &Outcome, what: &str| {
         assert_eq!(c.status, Status::Completed, "{what}: {}", c.reason);
         let n = c.stress.len();
-        assert!((c.strain[n - 1] - 0.04).abs() <= 1e-9, "{what}: {}", c.strain[n - 1]);
+        assert!(
+            (c.strain[n - 1] - 0.04).abs() <= 1e-9,
+            "{what}: {}",
+            c.strain[n - 1]
+        );
         for w in c.stress.windows(2) {
             assert!(w[1] > w[0], "{what}: pressure fell: {w:?}");
         }
@@ -817,7 +821,11 @@ fn softening_ratio_is_the_steeper_softening_modulus_over_the_elastic_one() {
 /// `en` (per-tet volumetric strain `en`, the isotropic state) and sheared from $\epsilon_M=0$ to
 /// `et_max` in 400 steps, after compressing it along $\epsilon_M=0$ in 100 steps.
 fn confined_shear_peak<L: FacetLaw>(law: &L, l: f64, en: f64, et_max: f64) -> f64 {
-    let path = [strain(0.0, 0.0, 0.0), strain(en, 0.0, en), strain(en, et_max, en)];
+    let path = [
+        strain(0.0, 0.0, 0.0),
+        strain(en, 0.0, en),
+        strain(en, et_max, en),
+    ];
     let mut pts = polyline(&path[..2], 100);
     pts.extend(polyline(&path[1..], 400));
     let rec = run_path(law, l, &pts).unwrap();
@@ -846,7 +854,10 @@ fn talk_shear_strength_falls_beyond_compressive_yield_while_law_a_friction_raise
         let sn = r * sc;
         let ellipse = (ss * ss / (st * sc) * (st + sn) * (sc - sn)).sqrt();
         println!("talk, r = {r}: shear peak {peak:.3} MPa, ellipse {ellipse:.3} MPa");
-        assert!((peak - ellipse).abs() <= 0.03 * ellipse, "r {r}: {peak} vs {ellipse}");
+        assert!(
+            (peak - ellipse).abs() <= 0.03 * ellipse,
+            "r {r}: {peak} vs {ellipse}"
+        );
     }
     // beyond yield: falling with the confinement
     let beyond: Vec<f64> = [1.01, 1.1, 1.5, 2.0]

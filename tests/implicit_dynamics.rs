@@ -530,3 +530,39 @@ fn the_lattice_inertial_terms_are_the_reduced_mass() {
         p.kinetic_energy()
     );
 }
+
+/// An implicit run whose smallest time step fails stops typed with the time step, not with the
+/// static "no equilibrium at the next prescribed load factor": one Newton iteration per step
+/// (`max_iterations = 1`) converges on the elastic branch but not once the cube cracks, so the
+/// cut-backs run out. The error names the smallest Δt and the time of the last converged step
+/// ($\lambda/\dot\lambda$, the `time` column of its row); the rows before it are written.
+#[test]
+fn implicit_run_without_a_converged_time_step_stops_with_the_time_step() {
+    let r = run_scene(
+        UC_QUICK,
+        "no-time-step",
+        &[
+            "solver.stepper=implicit",
+            "solver.velocity=9.5",
+            "experiment.target=0.02",
+            "solver.max_iterations=1",
+        ],
+    );
+    assert_eq!(r.summary.status, Status::Stopped);
+    let reason = r.summary.reason.clone().unwrap_or_default();
+    assert!(
+        reason.starts_with("no converged time step") && reason.contains("iteration cap"),
+        "{reason}"
+    );
+    assert!(!reason.contains("load factor"), "{reason}");
+    let last = *r.control.last().unwrap();
+    assert!(last > 0.0 && last < 0.02, "{last}");
+    // the platen moves at 9.5 mm/s and the control is its shortening: t = control / 9.5
+    let num = |key: &str| -> f64 {
+        let rest = &reason[reason.find(key).unwrap() + key.len()..];
+        rest[..rest.find(" s").unwrap()].parse().unwrap()
+    };
+    let (t, dt) = (num("from t = "), num("smallest Δt = "));
+    assert!((t - last / 9.5).abs() <= 1e-12 * t, "{t} vs {}", last / 9.5);
+    assert!(dt > 0.0 && dt < 1e-6, "{dt}");
+}

@@ -38,6 +38,13 @@ fn solver_errors_map_to_the_documented_statuses_and_exit_codes() {
         cause: Box::new(not_converged(Failure::Diverged)),
     };
     assert_eq!(Status::of_solve_error(&no_eq), Status::Stopped);
+    let no_step = SolveError::NoTimeStep {
+        increment: 9,
+        time_step: 1e-9,
+        time: 2e-3,
+        cause: Box::new(not_converged(Failure::MaxIterations)),
+    };
+    assert_eq!(Status::of_solve_error(&no_step), Status::Stopped);
     assert_eq!(
         Status::of_solve_error(&SolveError::singular("zero pivot")),
         Status::Stopped

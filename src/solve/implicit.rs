@@ -306,8 +306,16 @@ impl<P: Inertial> Stepper<P> for ImplicitDynamics {
         <DisplacementControl as Stepper<P>>::min_size(&self.inner)
     }
 
+    /// The smallest time step failed: [`SolveError::NoTimeStep`] with that step in seconds (a
+    /// dynamic step has no "next prescribed load factor" without a solution, only a step too long
+    /// for Newton).
     fn exhausted(&self, state: &SolverState, last_size: f64, last: SolveError) -> SolveError {
-        <DisplacementControl as Stepper<P>>::exhausted(&self.inner, state, last_size, last)
+        SolveError::NoTimeStep {
+            increment: state.increment + 1,
+            time_step: last_size / self.options.lambda_rate,
+            time: self.time_of(state.lambda),
+            cause: Box::new(last),
+        }
     }
 
     /// The inner stepper's words, then $v$ and $a$.

@@ -132,6 +132,18 @@ pub enum SolveError {
         last_converged: f64,
         cause: Box<SolveError>,
     },
+    /// Implicit dynamics found no converged time step: even the smallest step failed. `time_step`
+    /// is that step (s), `time` the time of the last converged step (s).
+    #[error(
+        "no converged time step: step {increment}, smallest Δt = {time_step:e} s from t = {time:e} s; \
+         smallest step failed: {cause}"
+    )]
+    NoTimeStep {
+        increment: usize,
+        time_step: f64,
+        time: f64,
+        cause: Box<SolveError>,
+    },
     /// The tangent could not be factorized.
     #[error("singular tangent at increment {increment}, iteration {iteration}: {detail}")]
     Singular {
