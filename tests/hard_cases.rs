@@ -844,7 +844,7 @@ fn confined_shear_peak<L: FacetLaw>(law: &L, l: f64, en: f64, et_max: f64) -> f6
 #[test]
 fn talk_shear_strength_falls_beyond_compressive_yield_while_law_a_friction_raises_it() {
     let p = TalkParams::builtin("unconfined_compression").unwrap();
-    let law = talk(p.clone());
+    let law = talk(p);
     let (e, sc, st) = (p.e0, p.sigma_c0, p.sigma_t);
     let ss = st * p.sigma_s_over_sigma_t;
     let shear_to = 4.0 * ss / (p.alpha * e);
@@ -871,7 +871,7 @@ fn talk_shear_strength_falls_beyond_compressive_yield_while_law_a_friction_raise
     assert!(beyond[3] < 0.6 * ss, "{beyond:?}");
 
     let q = ldpm::material::CusatisParams::builtin("chrono_demo").unwrap();
-    let a = ldpm::material::Cusatis2011::<On, On, On>::new(q.clone()).unwrap();
+    let a = ldpm::material::Cusatis2011::<On, On, On>::new(q).unwrap();
     let qs = q.sigma_t * q.sigma_s_over_sigma_t;
     let peaks: Vec<f64> = [0.0, 0.25, 0.5, 0.75, 1.0]
         .iter()
