@@ -566,3 +566,45 @@ fn implicit_run_without_a_converged_time_step_stops_with_the_time_step() {
     assert!((t - last / 9.5).abs() <= 1e-12 * t, "{t} vs {}", last / 9.5);
     assert!(dt > 0.0 && dt < 1e-6, "{dt}");
 }
+
+/// A time step that would end just short of the stop takes the rest with it
+/// (`ImplicitDynamics::step_size`, at most `LANDING_SLACK` = 1 % longer): no remainder step orders
+/// of magnitude below the others. Farther from the stop, or with no stop, the size is kept; a step
+/// that passes the stop is shortened by the inner stepper as before.
+#[test]
+fn implicit_step_absorbs_a_tiny_remainder_before_the_stop() {
+    use ldpm::solve::{
+        DisplacementControl, DisplacementControlOptions, ImplicitDynamics, LANDING_SLACK,
+        NewmarkOptions,
+    };
+    let make = |stop: Option<f64>| {
+        ImplicitDynamics::new(
+            NewmarkOptions {
+                gamma: 0.5,
+                lambda_rate: 1.0,
+                damping: 0.0,
+            },
+            DisplacementControl::new(DisplacementControlOptions {
+                lambda_stop: stop,
+                ..Default::default()
+            }),
+        )
+    };
+    let s = make(Some(1.0));
+    // ends 1e-9 short of the stop: takes it
+    assert_eq!(s.step_size(0.9, 0.1 - 1e-9), 1.0 - 0.9);
+    // ends exactly half the slack short: takes it
+    let h = 0.5 * LANDING_SLACK * 0.1;
+    assert_eq!(s.step_size(0.9 - h, 0.1), 1.0 - (0.9 - h));
+    // ends 2 % of the step short: kept
+    assert_eq!(s.step_size(0.5, 0.49), 0.49);
+    // passes the stop: kept here, shortened by the inner stepper's landing
+    assert_eq!(s.step_size(0.95, 0.1), 0.1);
+    assert_eq!(s.inner.landing_step(0.95, 0.1).1, 1.0);
+    // no stop, or a step away from it: kept
+    assert_eq!(make(None).step_size(0.9, 0.1 - 1e-9), 0.1 - 1e-9);
+    assert_eq!(s.step_size(1.5, 0.1), 0.1);
+    // towards the stop from above, and a negative stop: takes the rest
+    assert_eq!(s.step_size(1.5, -0.5 + 1e-9), -0.5);
+    assert_eq!(make(Some(-1.0)).step_size(-0.9, -0.1 + 1e-9), -1.0 + 0.9);
+}

@@ -156,7 +156,29 @@ impl ImplicitDynamics {
     pub fn time_of(&self, lambda: f64) -> f64 {
         lambda / self.options.lambda_rate
     }
+
+    /// The step of an attempt of size `size` from `lambda`: `size`, or, when it would end short of
+    /// the inner stepper's stop by at most [`LANDING_SLACK`] of its length, the whole rest up to
+    /// the stop. Otherwise the next step would be that remainder, a time step orders of magnitude
+    /// below the others, whose acceleration $(u-\tilde u)/(\beta\Delta t^2)$ is mostly rounding.
+    pub fn step_size(&self, lambda: f64, size: f64) -> f64 {
+        match self.inner.options.lambda_stop {
+            Some(stop) => {
+                let rest = stop - (lambda + size);
+                if rest * size > 0.0 && rest.abs() <= LANDING_SLACK * size.abs() {
+                    stop - lambda
+                } else {
+                    size
+                }
+            }
+            None => size,
+        }
+    }
 }
+
+/// Largest remainder to the stop, as a fraction of the step, that a time step absorbs
+/// ([`ImplicitDynamics::step_size`]): a step at most 1 % longer than the driver asked for.
+pub const LANDING_SLACK: f64 = 0.01;
 
 impl<P: Inertial> Stepper<P> for ImplicitDynamics {
     fn name(&self) -> &'static str {
@@ -261,6 +283,7 @@ impl<P: Inertial> Stepper<P> for ImplicitDynamics {
             });
         }
         let o = self.options;
+        let size = self.step_size(state.lambda, size);
         // The step the inner attempt will take (it may shorten it to land on its stop).
         let (dlambda, _) = self.inner.landing_step(state.lambda, size);
         let dt = dlambda / o.lambda_rate;

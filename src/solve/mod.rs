@@ -63,7 +63,7 @@ pub use dissipation::EnergyIncrement;
 pub use driver::{
     CutBack, Driver, DriverOptions, RunReport, StepReport, Stepper, StopReason, Termination,
 };
-pub use implicit::{ImplicitDynamics, Inertial, NewmarkOptions};
+pub use implicit::{ImplicitDynamics, Inertial, LANDING_SLACK, NewmarkOptions};
 pub use newton::{DisplacementControl, DisplacementControlOptions};
 pub use observe::{AttemptFailure, CsvObserver, IncrementRecord, Observer, PhaseTimes, Recorder};
 pub use problem::{DeterminantSign, FactorWork, Measures, StaticProblem};
