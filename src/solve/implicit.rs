@@ -333,9 +333,12 @@ impl<P: Inertial> Stepper<P> for ImplicitDynamics {
     /// dynamic step has no "next prescribed load factor" without a solution, only a step too long
     /// for Newton).
     fn exhausted(&self, state: &SolverState, last_size: f64, last: SolveError) -> SolveError {
+        // the step that attempt took: the absorbed remainder and the landing included
+        let size = self.step_size(state.lambda, last_size);
+        let (dlambda, _) = self.inner.landing_step(state.lambda, size);
         SolveError::NoTimeStep {
             increment: state.increment + 1,
-            time_step: last_size / self.options.lambda_rate,
+            time_step: dlambda / self.options.lambda_rate,
             time: self.time_of(state.lambda),
             cause: Box::new(last),
         }
