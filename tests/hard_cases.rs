@@ -174,6 +174,38 @@ fn compression_sliding_platens_stops_on_the_linear_branch_with_the_reversal_chec
     assert!(r > 0.98 && r <= 1.0 + 1e-9, "{r}");
 }
 
+/// Row "unconfined compression, sliding platens", with a smaller first step (target 0.012 mm,
+/// first step 2 % of it): the all-DOF arc length passes the cube's limit point on the nearly
+/// linear branch and follows the elastic unloading branch back through the unloaded state; the
+/// run stops there, typed ("returned through the unloaded state", status stopped), instead of
+/// tracing the cube into tension. Every row before is written; the last one is the increment
+/// that crossed zero, the one before it still compressed, and the peak lies before both.
+#[test]
+fn compression_sliding_platens_arc_length_stops_when_its_path_unloads_through_zero() {
+    let o = structural_run(
+        UC_QUICK,
+        "sliding-small-step",
+        &["experiment.target=0.012", "experiment.platens=sliding"],
+    );
+    assert_eq!(o.status, Status::Stopped);
+    assert!(
+        o.reason.contains("returned through the unloaded state"),
+        "{}",
+        o.reason
+    );
+    let n = o.control.len();
+    assert!(n > 5);
+    assert!(
+        o.control[n - 1] < 0.0 && o.control[n - 2] > 0.0,
+        "{:?}",
+        &o.control[n - 2..]
+    );
+    let k = o.load.iter().position(|&l| l == o.peak).unwrap();
+    assert!(k < n - 2 && o.control[k] > 0.0);
+    // the path after the peak is an unloading one: the load falls with the control
+    assert!(o.load[n - 2] < o.peak && o.control[n - 2] < o.control[k]);
+}
+
 /// Why the unconfined cubes stop: the talk's unconfined-compression set has the shear length
 /// $l_s=2\alpha EG_s/\sigma_s^2=10.6$ mm, and every facet of the quick cube is longer than $l_s/3$
 /// (tet edges 4.4–11.3 mm), so its shear softening modulus $K_s/\alpha=2E/(l_s/l_e-1)$ exceeds $E$

@@ -398,6 +398,7 @@ fn oscillator_error(steps_per_period: usize, gamma: f64) -> (f64, f64) {
             target_control: None,
             load_drop: None,
             max_increments: n,
+            stop_through_zero: false,
         },
         ..Default::default()
     })

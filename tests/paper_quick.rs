@@ -246,3 +246,58 @@ fn every_file_the_paper_readme_names_exists() {
     }
     assert!(named > 0, "paper/README.md names no result file");
 }
+
+/// `paper compression --smoke` (the quick cube to 0.012 mm, just past where the static solver
+/// stops): six rows, both platens × (static, implicit, explicit) in that order; the static rows
+/// stop typed short of the target (the local snap-backs of docs/hard-cases.md), the two dynamic
+/// rows complete and agree on the peak within 1 % (the same equations of motion at the same
+/// platen speed, before the peak: `tests/implicit_dynamics.rs` bounds their curves by 1 %); the
+/// implicit rows count their Newton iterations, the explicit ones none; the figure is written.
+#[test]
+fn smoke_compression_table_holds_its_invariants() {
+    let out = std::env::temp_dir().join(format!("ldpm-paper-compr-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    run_part("compression", &out);
+    let dir = out.join("compression");
+    let rows = table(&dir.join("compression.csv"));
+    let order: Vec<(String, String)> = rows
+        .iter()
+        .map(|r| (r["platens"].clone(), r["solver"].clone()))
+        .collect();
+    let mut expected = Vec::new();
+    for p in ["bonded", "sliding"] {
+        for s in ["static arc-length", "implicit dynamics", "explicit"] {
+            expected.push((p.to_string(), s.to_string()));
+        }
+    }
+    assert_eq!(order, expected);
+    let num = |r: &HashMap<String, String>, k: &str| -> f64 {
+        r[k].parse()
+            .unwrap_or_else(|_| panic!("{k}: '{}' is not a number", r[k]))
+    };
+    for w in rows.chunks(3) {
+        let (st, im, ex) = (&w[0], &w[1], &w[2]);
+        assert_eq!(st["status"], "stopped", "{st:?}");
+        assert!(!st["reason"].is_empty());
+        assert!(num(st, "peak kN") < num(ex, "peak kN"), "{st:?} vs {ex:?}");
+        for d in [im, ex] {
+            assert_eq!(d["status"], "completed", "{d:?}");
+            assert!(
+                (num(d, "last mm") - 0.012).abs() <= 1e-3 * 0.012 + 1e-5,
+                "{d:?}"
+            );
+        }
+        let (pi, pe) = (num(im, "peak kN"), num(ex, "peak kN"));
+        assert!(
+            (pi - pe).abs() <= 0.01 * pe,
+            "implicit {pi} vs explicit {pe}"
+        );
+        assert!(num(im, "Newton iterations") >= num(im, "steps"));
+        assert_eq!(num(ex, "Newton iterations"), 0.0);
+        assert!(num(ex, "steps") > num(im, "steps"));
+    }
+    for f in ["compression.md", "compression.png"] {
+        assert!(dir.join(f).exists(), "{f} missing");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

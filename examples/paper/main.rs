@@ -1,7 +1,7 @@
 //! `paper`: regenerates everything under `paper/results/` from the shipped scenes and seeds.
 //!
 //! Run: `cargo run --release --example paper -- all [--quick] [--out paper/results]`, or one part:
-//! `ablation`, `explicit`, `accuracy`, `validation`. `--quick` runs every part at a size that
+//! `ablation`, `explicit`, `accuracy`, `validation`, `compression`. `--quick` runs every part at a size that
 //! finishes in a few minutes (written under `paper/results/quick/`); without it the full study
 //! runs (see `paper/README.md` for each part's runtime). `--smoke` (used by
 //! `tests/paper_quick.rs`) cuts the quick size further, to check the harness and its tables.
@@ -16,6 +16,7 @@ mod accuracy;
 // Shared helpers: not every part uses each of them.
 #[allow(dead_code)]
 mod common;
+mod compression;
 mod explicit;
 mod validation;
 
@@ -27,7 +28,13 @@ use anyhow::{Context, bail};
 #[global_allocator]
 static ALLOC: common::Counting = common::Counting;
 
-const PARTS: &[&str] = &["ablation", "explicit", "accuracy", "validation"];
+const PARTS: &[&str] = &[
+    "ablation",
+    "explicit",
+    "accuracy",
+    "validation",
+    "compression",
+];
 
 fn usage() -> String {
     format!(
@@ -96,6 +103,7 @@ fn main() -> anyhow::Result<()> {
             "explicit" => explicit::run(&ctx),
             "accuracy" => accuracy::run(&ctx),
             "validation" => validation::run(&ctx),
+            "compression" => compression::run(&ctx),
             _ => unreachable!(),
         }
         .with_context(|| format!("part '{p}'"))?;

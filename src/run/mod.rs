@@ -69,7 +69,7 @@ impl Hooks for Quiet {}
 /// | status | when | exit |
 /// |---|---|---|
 /// | `completed` | the control reached its target, or the scene's stop criterion (`[solver] load_drop`) ended the run (`reason` says so) | 0 |
-/// | `stopped` | the solver could not continue: an increment did not converge after every cut-back (iteration cap, residual grew, no real root of the arc-length constraint, jump, reversal), no equilibrium at the next prescribed load factor, no converged time step (implicit dynamics), a singular tangent, the explicit step above the critical step of the hardened tangent, or the increment / step cap before the target; `reason` names it | 3 |
+/// | `stopped` | the solver could not continue: an increment did not converge after every cut-back (iteration cap, residual grew, no real root of the arc-length constraint, jump, reversal), no equilibrium at the next prescribed load factor, no converged time step (implicit dynamics), an arc-length path that returned through the unloaded state (control across zero against the target), a singular tangent, the explicit step above the critical step of the hardened tangent, or the increment / step cap before the target; `reason` names it | 3 |
 /// | `failed` | a non-finite value (the guard names facet, node, phase and increment in `non_finite`) or an internal error (solver set-up, a control that does not respond to the loading) | 1 |
 /// | `interrupted` | SIGINT / SIGTERM ([`Hooks::stop_requested`]): the increment in progress is finished or abandoned, a checkpoint holds the last state (`ldpm run --resume`) | 130 / 143 (128 + the signal) |
 ///

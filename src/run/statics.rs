@@ -511,10 +511,12 @@ pub fn run_from<L: FacetLaw + 'static>(
     }
     let dlambda0 = s.initial_step.unwrap_or(0.02) * target / rate;
     let max_ratio = s.max_step_ratio.unwrap_or(8.0);
+    // A path-following run from rest stops when its path comes back through the unloaded state.
     let termination = |t: f64| Termination {
         target_control: Some(t),
         max_increments: s.max_increments.unwrap_or(2000),
         load_drop: s.load_drop,
+        stop_through_zero: s.stepper == StepperName::ArcLength,
     };
     // Implicit dynamics: λ moves at v_c / c' with c' the control rate of the prescribed pattern
     // (the explicit run's rate, without its ramp: the start is quasi-static, see
@@ -747,6 +749,16 @@ pub fn run_from<L: FacetLaw + 'static>(
             Some(format!(
                 "[solver] load_drop: the load fell to {load:.4e} N, below load_drop × the peak \
                  {peak:.4e} N"
+            )),
+        ),
+        // The path came back through the unloaded state: not the softening of the specimen.
+        StopReason::Unloaded { control, load } => (
+            Status::Stopped,
+            Some(format!(
+                "the traced path returned through the unloaded state at increment {}: control \
+                 {control:.4e} mm against the target's sign, load {load:.4e} N (after its limit \
+                 point the arc length followed the elastic unloading branch, not a softening one)",
+                state.increment
             )),
         ),
         // A cap, not a criterion: the run did not get to its target.

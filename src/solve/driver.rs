@@ -130,6 +130,12 @@ pub struct Termination {
     pub load_drop: Option<f64>,
     /// Stop after this many converged increments (counted over the state's lifetime).
     pub max_increments: usize,
+    /// Stop ([`StopReason::Unloaded`]) when the control has crossed zero against the sign of
+    /// `target_control`: the traced path has returned through the unloaded state. For path
+    /// following (arc-length) from rest towards a target, where that crossing is the elastic
+    /// unloading branch taken after a limit point (the specimen unloaded and then loaded the
+    /// other way), not a continuation of the softening; never set for prescribed steps.
+    pub stop_through_zero: bool,
 }
 
 impl Default for Termination {
@@ -138,6 +144,7 @@ impl Default for Termination {
             target_control: None,
             load_drop: None,
             max_increments: 1000,
+            stop_through_zero: false,
         }
     }
 }
@@ -174,6 +181,10 @@ pub enum StopReason {
     TargetReached,
     /// The load fell to the requested fraction of the peak.
     LoadDropped { load: f64, peak: f64 },
+    /// The control crossed zero against the target's sign ([`Termination::stop_through_zero`]):
+    /// the path returned through the unloaded state. `control` and `load` are those of the
+    /// increment that crossed (reported, then the run stopped).
+    Unloaded { control: f64, load: f64 },
     /// The increment cap was reached.
     MaxIncrements,
     /// The run failed; every converged increment before was reported.
@@ -230,6 +241,18 @@ pub fn load_dropped(state: &SolverState, load_drop: Option<f64>) -> Option<StopR
     let (load, peak) = (state.measures.load, state.peak_load);
     (peak > 0.0 && load < peak && load <= f * peak)
         .then_some(StopReason::LoadDropped { load, peak })
+}
+
+/// [`StopReason::Unloaded`] when `stop_through_zero` is set and the control of `state` lies on the
+/// other side of zero from `target` (strictly: the unloaded state itself does not count).
+pub fn unloaded(
+    state: &SolverState,
+    target: Option<f64>,
+    stop_through_zero: bool,
+) -> Option<StopReason> {
+    let t = target.filter(|_| stop_through_zero)?;
+    let (control, load) = (state.measures.control, state.measures.load);
+    (control * t < 0.0).then_some(StopReason::Unloaded { control, load })
 }
 
 /// Whether `control`, travelling in `direction` (±1), has reached `target`: it passed it, or lies
@@ -441,6 +464,9 @@ impl Driver {
                 return finish(rep, StopReason::TargetReached, state);
             }
             if let Some(stop) = load_dropped(state, term.load_drop) {
+                return finish(rep, stop, state);
+            }
+            if let Some(stop) = unloaded(state, term.target_control, term.stop_through_zero) {
                 return finish(rep, stop, state);
             }
         }
