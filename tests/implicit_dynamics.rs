@@ -568,15 +568,23 @@ fn implicit_run_without_a_converged_time_step_stops_with_the_time_step() {
     assert!(dt > 0.0 && dt < 1e-6, "{dt}");
 }
 
-/// A time step that would end just short of the stop takes the rest with it
-/// (`ImplicitDynamics::step_size`, at most `LANDING_SLACK` = 1 % longer): no remainder step orders
-/// of magnitude below the others. Farther from the stop, or with no stop, the size is kept; a step
-/// that passes the stop is shortened by the inner stepper as before.
+/// A time step that would end just short of the stop takes the rest with it: the implicit
+/// stepper raises its inner stepper's `landing_slack` to `LANDING_SLACK` (1 %), so
+/// `DisplacementControl::landing_step` lengthens such a step onto the stop (no remainder step
+/// orders of magnitude below the others). Farther from the stop, or with no stop, the size is
+/// kept; a step that passes the stop is shortened onto it as before; plain displacement control
+/// (slack 0) keeps a step that ends short.
 #[test]
 fn implicit_step_absorbs_a_tiny_remainder_before_the_stop() {
     use ldpm::solve::{
         DisplacementControl, DisplacementControlOptions, ImplicitDynamics, LANDING_SLACK,
         NewmarkOptions,
+    };
+    let inner = |stop: Option<f64>| {
+        DisplacementControl::new(DisplacementControlOptions {
+            lambda_stop: stop,
+            ..Default::default()
+        })
     };
     let make = |stop: Option<f64>| {
         ImplicitDynamics::new(
@@ -585,27 +593,27 @@ fn implicit_step_absorbs_a_tiny_remainder_before_the_stop() {
                 lambda_rate: 1.0,
                 damping: 0.0,
             },
-            DisplacementControl::new(DisplacementControlOptions {
-                lambda_stop: stop,
-                ..Default::default()
-            }),
+            inner(stop),
         )
     };
     let s = make(Some(1.0));
+    assert_eq!(s.inner.options.landing_slack, LANDING_SLACK);
+    let step = |s: &ImplicitDynamics, lambda: f64, size: f64| s.inner.landing_step(lambda, size).0;
     // ends 1e-9 short of the stop: takes it
-    assert_eq!(s.step_size(0.9, 0.1 - 1e-9), 1.0 - 0.9);
+    assert_eq!(step(&s, 0.9, 0.1 - 1e-9), 1.0 - 0.9);
     // ends exactly half the slack short: takes it
     let h = 0.5 * LANDING_SLACK * 0.1;
-    assert_eq!(s.step_size(0.9 - h, 0.1), 1.0 - (0.9 - h));
+    assert_eq!(step(&s, 0.9 - h, 0.1), 1.0 - (0.9 - h));
     // ends 2 % of the step short: kept
-    assert_eq!(s.step_size(0.5, 0.49), 0.49);
-    // passes the stop: kept here, shortened by the inner stepper's landing
-    assert_eq!(s.step_size(0.95, 0.1), 0.1);
-    assert_eq!(s.inner.landing_step(0.95, 0.1).1, 1.0);
+    assert_eq!(step(&s, 0.5, 0.49), 0.49);
+    // passes the stop: shortened onto it
+    assert_eq!(s.inner.landing_step(0.95, 0.1), (1.0 - 0.95, 1.0));
     // no stop, or a step away from it: kept
-    assert_eq!(make(None).step_size(0.9, 0.1 - 1e-9), 0.1 - 1e-9);
-    assert_eq!(s.step_size(1.5, 0.1), 0.1);
+    assert_eq!(step(&make(None), 0.9, 0.1 - 1e-9), 0.1 - 1e-9);
+    assert_eq!(step(&s, 1.5, 0.1), 0.1);
     // towards the stop from above, and a negative stop: takes the rest
-    assert_eq!(s.step_size(1.5, -0.5 + 1e-9), -0.5);
-    assert_eq!(make(Some(-1.0)).step_size(-0.9, -0.1 + 1e-9), -1.0 + 0.9);
+    assert_eq!(step(&s, 1.5, -0.5 + 1e-9), -0.5);
+    assert_eq!(step(&make(Some(-1.0)), -0.9, -0.1 + 1e-9), -1.0 + 0.9);
+    // displacement control alone (slack 0) keeps the step that ends short
+    assert_eq!(inner(Some(1.0)).landing_step(0.9, 0.1 - 1e-9).0, 0.1 - 1e-9);
 }

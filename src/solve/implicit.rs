@@ -128,7 +128,11 @@ pub struct ImplicitDynamics {
 }
 
 impl ImplicitDynamics {
-    pub fn new(options: NewmarkOptions, inner: DisplacementControl) -> Self {
+    /// The stepper; the inner stepper's `landing_slack` is raised to at least
+    /// [`LANDING_SLACK`].
+    pub fn new(options: NewmarkOptions, mut inner: DisplacementControl) -> Self {
+        let slack = &mut inner.options.landing_slack;
+        *slack = slack.max(LANDING_SLACK);
         Self {
             options,
             inner,
@@ -156,28 +160,13 @@ impl ImplicitDynamics {
     pub fn time_of(&self, lambda: f64) -> f64 {
         lambda / self.options.lambda_rate
     }
-
-    /// The step of an attempt of size `size` from `lambda`: `size`, or, when it would end short of
-    /// the inner stepper's stop by at most [`LANDING_SLACK`] of its length, the whole rest up to
-    /// the stop. Otherwise the next step would be that remainder, a time step orders of magnitude
-    /// below the others, whose acceleration $(u-\tilde u)/(\beta\Delta t^2)$ is mostly rounding.
-    pub fn step_size(&self, lambda: f64, size: f64) -> f64 {
-        match self.inner.options.lambda_stop {
-            Some(stop) => {
-                let rest = stop - (lambda + size);
-                if rest * size > 0.0 && rest.abs() <= LANDING_SLACK * size.abs() {
-                    stop - lambda
-                } else {
-                    size
-                }
-            }
-            None => size,
-        }
-    }
 }
 
-/// Largest remainder to the stop, as a fraction of the step, that a time step absorbs
-/// ([`ImplicitDynamics::step_size`]): a step at most 1 % longer than the driver asked for.
+/// Largest remainder to the stop, as a fraction of the step, that a time step absorbs (the
+/// inner stepper's `landing_slack`, [`DisplacementControl::landing_step`]): otherwise the next
+/// step would be that remainder, a time step orders of magnitude below the others, whose
+/// acceleration $(u-\tilde u)/(\beta\Delta t^2)$ is mostly rounding. A step is then at most 1 %
+/// longer than the driver asked for.
 pub const LANDING_SLACK: f64 = 0.01;
 
 impl<P: Inertial> Stepper<P> for ImplicitDynamics {
@@ -283,8 +272,7 @@ impl<P: Inertial> Stepper<P> for ImplicitDynamics {
             });
         }
         let o = self.options;
-        let size = self.step_size(state.lambda, size);
-        // The step the inner attempt will take (it may shorten it to land on its stop).
+        // The step the inner attempt will take (it may shorten or lengthen it onto its stop).
         let (dlambda, _) = self.inner.landing_step(state.lambda, size);
         let dt = dlambda / o.lambda_rate;
         if !(dt.is_finite() && dt > 0.0) {
@@ -333,9 +321,8 @@ impl<P: Inertial> Stepper<P> for ImplicitDynamics {
     /// dynamic step has no "next prescribed load factor" without a solution, only a step too long
     /// for Newton).
     fn exhausted(&self, state: &SolverState, last_size: f64, last: SolveError) -> SolveError {
-        // the step that attempt took: the absorbed remainder and the landing included
-        let size = self.step_size(state.lambda, last_size);
-        let (dlambda, _) = self.inner.landing_step(state.lambda, size);
+        // the step that attempt took, landing included
+        let (dlambda, _) = self.inner.landing_step(state.lambda, last_size);
         SolveError::NoTimeStep {
             increment: state.increment + 1,
             time_step: dlambda / self.options.lambda_rate,

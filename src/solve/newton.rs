@@ -53,6 +53,11 @@ pub struct DisplacementControlOptions {
     /// an increment that would step over it is shortened to end on it exactly. The driver's
     /// adaptive size is not changed by the shortening.
     pub lambda_stop: Option<f64>,
+    /// An increment that would end short of `lambda_stop` by at most this fraction of its length
+    /// takes the rest too (at most that much longer than the driver asked), instead of leaving a
+    /// remainder step orders of magnitude below the others. 0 (the default): only a step over the
+    /// stop is changed. Implicit dynamics sets it ([`super::implicit::LANDING_SLACK`]).
+    pub landing_slack: f64,
 }
 
 impl Default for DisplacementControlOptions {
@@ -69,6 +74,7 @@ impl Default for DisplacementControlOptions {
             path_switch: PathSwitch::A,
             jump_factor: Some(10.0),
             lambda_stop: None,
+            landing_slack: 0.0,
         }
     }
 }
@@ -155,10 +161,15 @@ impl DisplacementControl {
 
 impl DisplacementControl {
     /// The step an attempt of size `dlambda` from `lambda` takes and the load factor it ends
-    /// at: shortened to land on `lambda_stop` exactly instead of stepping over it.
+    /// at: shortened to land on `lambda_stop` exactly instead of stepping over it, or lengthened
+    /// onto it when it would end short of it by at most `landing_slack` of its length.
     pub fn landing_step(&self, lambda: f64, dlambda: f64) -> (f64, f64) {
         match self.options.lambda_stop {
-            Some(l) if (l - lambda) * dlambda > 0.0 && (lambda + dlambda - l) * dlambda > 0.0 => {
+            Some(l)
+                if (l - lambda) * dlambda > 0.0
+                    && (lambda + dlambda - l) * dlambda
+                        > -self.options.landing_slack * dlambda * dlambda =>
+            {
                 (l - lambda, l)
             }
             _ => (dlambda, lambda + dlambda),
@@ -202,6 +213,9 @@ impl<P: StaticProblem> Stepper<P> for DisplacementControl {
         }
         if let PathSwitch::B { max_passes: 0 } = o.path_switch {
             return bad("path_switch.max_passes", 0.0, "must be >= 1");
+        }
+        if !(0.0..1.0).contains(&o.landing_slack) {
+            return bad("landing_slack", o.landing_slack, "must be in [0, 1)");
         }
         o.tangent.validate()?;
         o.convergence.validate()
